@@ -1,0 +1,53 @@
+cmake_minimum_required(VERSION 3.25)
+project(arkdem VERSION 0.1.0 LANGUAGES C CXX)
+
+set(CMAKE_CXX_STANDARD 20)
+set(CMAKE_CXX_STANDARD_REQUIRED ON)
+set(CMAKE_CXX_EXTENSIONS OFF)
+if(NOT CMAKE_BUILD_TYPE AND NOT CMAKE_CONFIGURATION_TYPES)
+  set(CMAKE_BUILD_TYPE Release CACHE STRING "Build type" FORCE)
+endif()
+set(CMAKE_CXX_FLAGS_RELEASE "-O3 -DNDEBUG")
+option(ARKDEM_NATIVE "Compile with -march=native (not portable)" OFF)
+option(ARKDEM_BUILD_TESTS "Build the test suite" ON)
+
+find_package(OpenMP REQUIRED COMPONENTS CXX)
+find_package(HDF5 REQUIRED COMPONENTS C)
+find_package(nlohmann_json 3.10 REQUIRED)
+find_package(CLI11 REQUIRED)
+
+# The default scene is embedded in the binary so the main job needs no file.
+file(READ ${CMAKE_CURRENT_SOURCE_DIR}/scenes/default.json ARKDEM_DEFAULT_SCENE)
+configure_file(cmake/default_scene.hpp.in ${CMAKE_CURRENT_BINARY_DIR}/generated/arkdem/default_scene.hpp @ONLY)
+configure_file(cmake/version.hpp.in ${CMAKE_CURRENT_BINARY_DIR}/generated/arkdem/version.hpp @ONLY)
+
+add_library(arkdem_lib
+  src/scene_json.cpp
+  src/contact/pair_params.cpp
+  src/contact/damping_calibration.cpp
+  src/neighbor/cell_grid.cpp
+  src/rhs.cpp
+  src/integrators/verlet.cpp
+  src/timestep.cpp
+  src/simulator.cpp
+  src/io/result_writer.cpp
+)
+add_library(arkdem::arkdem ALIAS arkdem_lib)
+set_target_properties(arkdem_lib PROPERTIES OUTPUT_NAME arkdem)
+target_include_directories(arkdem_lib PUBLIC
+  $<BUILD_INTERFACE:${CMAKE_CURRENT_SOURCE_DIR}/include>
+  $<BUILD_INTERFACE:${CMAKE_CURRENT_BINARY_DIR}/generated>)
+target_link_libraries(arkdem_lib PUBLIC OpenMP::OpenMP_CXX nlohmann_json::nlohmann_json PRIVATE hdf5::hdf5)
+target_compile_options(arkdem_lib PRIVATE -Wall -Wextra -fno-math-errno)
+if(ARKDEM_NATIVE)
+  target_compile_options(arkdem_lib PRIVATE -march=native)
+endif()
+
+add_executable(arkdem apps/arkdem/main.cpp)
+target_link_libraries(arkdem PRIVATE arkdem::arkdem CLI11::CLI11)
+target_compile_options(arkdem PRIVATE -Wall -Wextra)
+
+if(ARKDEM_BUILD_TESTS)
+  enable_testing()
+  add_subdirectory(tests)
+endif()

@@ -1,0 +1,150 @@
+// arkdem command line: parse, call the library, report. Exit codes: 0 success, 1 I/O or internal error,
+// 2 bad input (nothing is run, no result file), 3 the run became unstable, 130/143 stopped by SIGINT/SIGTERM.
+#include <unistd.h>
+
+#include <CLI/CLI.hpp>
+#include <atomic>
+#include <csignal>
+#include <cstdio>
+#include <filesystem>
+#include <iostream>
+#include <nlohmann/json.hpp>
+#include <omp.h>
+
+#include "arkdem/default_scene.hpp"
+#include "arkdem/integrators/integrator.hpp"
+#include "arkdem/scene_json.hpp"
+#include "arkdem/simulator.hpp"
+#include "arkdem/timestep.hpp"
+#include "arkdem/version.hpp"
+
+namespace {
+
+std::atomic<bool> g_stop{false};
+std::atomic<int> g_signal{0};
+extern "C" void on_signal(int sig) {
+  g_signal.store(sig);
+  g_stop.store(true);
+}
+
+arkdem::Scene load(const std::string& scene_path, const std::string& integrator) {
+  if (scene_path == "default") return arkdem::parse_scene(arkdem::kDefaultSceneJson, "<default scene>", integrator);
+  return arkdem::load_scene_file(scene_path, integrator);
+}
+
+int cmd_run(const std::string& scene_path, const std::string& out, const std::string& integrator, int threads,
+            bool quiet, bool overwrite) {
+  arkdem::Scene scene = load(scene_path, integrator);
+  if (std::filesystem::exists(out) && !overwrite) {
+    std::cerr << out << ": the result file exists; pass --overwrite to replace it\n";
+    return 2;
+  }
+  if (threads > 0) omp_set_num_threads(threads);
+  arkdem::Simulator sim(scene);
+  arkdem::ResultWriter writer(out, sim.system(), arkdem::to_string(scene.simulator.integrator), sim.step_size());
+  std::signal(SIGINT, on_signal);
+  std::signal(SIGTERM, on_signal);
+  arkdem::RunOptions opts;
+  opts.progress = !quiet && isatty(STDERR_FILENO);
+  opts.stop = &g_stop;
+  const auto& sys = sim.system();
+  if (!quiet) {
+    std::printf("arkdem %s: %zu particles, %zu walls, %s, dt = %.4e s, %llu steps to t = %.4e s, %d thread(s)\n",
+                arkdem::kVersion, sys.state().size(), scene.walls.size(),
+                arkdem::to_string(scene.simulator.integrator), sim.step_size(),
+                static_cast<unsigned long long>(sim.total_steps()), scene.simulator.end_time, omp_get_max_threads());
+    std::fflush(stdout);
+  }
+  const arkdem::RunSummary r = sim.run(&writer, opts);
+  const arkdem::Energies e = sys.energies();
+  if (!quiet || r.status != "completed") {
+    std::printf("status: %s%s%s\n", r.status.c_str(), r.message.empty() ? "" : ": ", r.message.c_str());
+    std::printf("steps: %llu  simulated: %.6e s  loop wall time: %.3f s  (%.3g particle-steps/s)\n",
+                static_cast<unsigned long long>(r.steps), r.final_time, r.wall_time,
+                r.wall_time > 0 ? r.steps * double(sys.state().size()) / r.wall_time : 0.0);
+    std::size_t active = 0;
+    for (auto a : sys.state().active) active += a;
+    std::printf("active particles: %zu of %zu  contacts at end: %zu  neighbour rebuilds: %llu\n", active,
+                sys.state().size(), sys.forces().touching, static_cast<unsigned long long>(r.neighbor_rebuilds));
+    std::printf("energy [J]: kinetic %.6e  rotational %.6e  elastic %.6e  dissipated %.6e  external work %.6e\n",
+                e.kinetic_translational, e.kinetic_rotational, e.elastic, e.dissipated, e.external_work);
+    std::printf("result: %s (%zu time points)\n", out.c_str(), writer.saved());
+  }
+  if (r.status == "unstable") return 3;
+  if (r.status == "stopped") return 128 + g_signal.load();
+  return 0;
+}
+
+int cmd_timestep(const std::string& scene_path, bool as_json) {
+  const arkdem::Scene scene = load(scene_path, "");
+  const arkdem::TimestepReport t = arkdem::recommend_timestep(scene);
+  if (as_json) {
+    nlohmann::json j{{"t_rayleigh", t.t_rayleigh},
+                     {"rayleigh_particle", t.rayleigh_particle},
+                     {"recommended", t.recommended},
+                     {"rule", "T_Rayleigh over active particles (no bonds)"},
+                     {"scene_step", t.scene_step},
+                     {"scene_step_over_t_rayleigh", t.scene_step / t.t_rayleigh},
+                     {"scene_step_over_recommended", t.scene_step / t.recommended}};
+    std::cout << j.dump(2) << "\n";
+  } else {
+    const auto& p = scene.particles[t.rayleigh_particle];
+    std::printf("T_Rayleigh      %.6e s  (set by particle %lld: radius %.4g m, material '%s')\n", t.t_rayleigh,
+                static_cast<long long>(t.rayleigh_particle), p.radius, scene.materials[p.material].name.c_str());
+    std::printf("recommended     %.6e s  (seed rule without bonds: T_Rayleigh)\n", t.recommended);
+    std::printf("scene step      %.6e s  = %.4f T_Rayleigh = %.4f x recommended\n", t.scene_step,
+                t.scene_step / t.t_rayleigh, t.scene_step / t.recommended);
+  }
+  return 0;
+}
+
+int cmd_methods() {
+  std::printf("%-10s %-6s %-16s %s\n", "name", "order", "forces per step", "description");
+  for (const auto& m : arkdem::builtin_methods())
+    std::printf("%-10s %-6d %-16d %s\n", m.name.c_str(), m.order, m.force_evaluations_per_step, m.description.c_str());
+  return 0;
+}
+
+}  // namespace
+
+int main(int argc, char** argv) {
+  CLI::App app{"arkdem: discrete element method for spheres, for time-integration research"};
+  app.set_version_flag("--version", std::string(arkdem::kVersion));
+  app.require_subcommand(1);
+
+  std::string scene_path, out, integrator;
+  int threads = 0;
+  bool quiet = false, overwrite = false, as_json = false;
+
+  auto* run = app.add_subcommand("run", "Run a scene and write an HDF5 result file");
+  run->add_option("scene", scene_path, "Scene file (JSON), or 'default' for the embedded default scene")->required();
+  run->add_option("-o,--output", out, "Result file (HDF5)")->required();
+  run->add_option("--integrator", integrator, "Override simulator.integrator (verlet, leapfrog)");
+  run->add_option("--threads", threads, "OpenMP threads (default: OMP_NUM_THREADS or all cores)")->check(CLI::PositiveNumber);
+  run->add_flag("--quiet", quiet, "Print nothing unless the run fails");
+  run->add_flag("--overwrite", overwrite, "Replace an existing result file");
+
+  auto* ts = app.add_subcommand("timestep", "Rayleigh time and the recommended step of a scene");
+  ts->add_option("scene", scene_path, "Scene file (JSON), or 'default'")->required();
+  ts->add_flag("--json", as_json, "Print one JSON object");
+
+  auto* me = app.add_subcommand("methods", "List the integrators");
+
+  try {
+    app.parse(argc, argv);
+  } catch (const CLI::ParseError& e) {
+    return app.exit(e) == 0 ? 0 : 2;
+  }
+  try {
+    if (*run) return cmd_run(scene_path, out, integrator, threads, quiet, overwrite);
+    if (*ts) return cmd_timestep(scene_path, as_json);
+    if (*me) return cmd_methods();
+  } catch (const arkdem::SceneError& e) {
+    std::cerr << "error: " << e.what() << "\n";
+    return 2;
+  } catch (const std::exception& e) {
+    std::cerr << "error: " << e.what() << "\n";
+    return 1;
+  }
+  return 0;
+}

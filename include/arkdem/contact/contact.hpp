@@ -1,0 +1,54 @@
+// One contact, all sub-laws in turn: geometry -> normal (Hertz or linear) -> normal damping ->
+// tangential spring + Coulomb -> rolling. Written once; the force loop and every integrator use it.
+#pragma once
+#include "arkdem/contact/damping.hpp"
+#include "arkdem/contact/geometry.hpp"
+#include "arkdem/contact/hertz.hpp"
+#include "arkdem/contact/linear.hpp"
+#include "arkdem/contact/pair_params.hpp"
+#include "arkdem/contact/rolling.hpp"
+#include "arkdem/contact/tangential.hpp"
+
+namespace arkdem {
+
+struct ContactResult {
+  Vec3 force;       // on i (j gets -force)
+  Vec3 torque_i, torque_j;
+  Vec3 history;     // new tangential history
+  double f_normal;  // total normal force (elastic + damping)
+  double energy;    // elastic (normal + tangential spring)
+  double dissipation_power;  // damping + rolling, W
+  double slip_loss;          // J, this evaluation
+};
+
+template <class NormalLaw, bool Rotation>
+inline ContactResult evaluate_contact(const PairParams& p, const ContactGeometry& g, const Vec3& xi_old, double h) {
+  ContactResult r{};
+  const NormalResult nr = NormalLaw::eval(p, g.overlap, g.r_eff);
+  const double f_damp = damping_force(p.gamma, g.m_eff, nr.stiffness, g.v_n);
+  r.f_normal = nr.force + f_damp;
+  r.force = r.f_normal * g.n;
+  r.energy = nr.energy;
+  r.dissipation_power = -f_damp * g.v_n;
+  if constexpr (Rotation) {
+    if (p.tangential()) {
+      const TangentialResult t = tangential_force(g, xi_old, h, nr.k_t, p.gamma, p.mu_s, r.f_normal);
+      r.force += t.force;
+      r.history = t.history;
+      r.energy += t.energy;
+      r.slip_loss = t.slip_loss;
+      r.dissipation_power += t.damping_power;
+      r.torque_i = cross(g.arm_i, t.force);
+      r.torque_j = cross(g.arm_j, -t.force);
+    }
+    if (p.mu_r > 0) {
+      const Vec3 m = rolling_torque(g, p.mu_r, r.f_normal);
+      r.torque_i += m;
+      r.torque_j -= m;
+      r.dissipation_power += -dot(m, g.w_rel);
+    }
+  }
+  return r;
+}
+
+}  // namespace arkdem

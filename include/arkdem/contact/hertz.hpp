@@ -1,0 +1,25 @@
+// Hertz normal law: F = 4/3 E* sqrt(R*) d^{3/2}, U = 8/15 E* sqrt(R*) d^{5/2}.
+// Contact stiffness K_n = dF/dd = 2 E* sqrt(R* d); Mindlin tangential stiffness K_t = 8 G* sqrt(R* d).
+#pragma once
+#include <cmath>
+
+#include "arkdem/contact/pair_params.hpp"
+
+namespace arkdem {
+
+struct NormalResult {
+  double force;      // elastic, repulsive > 0
+  double stiffness;  // K_n used by the damping law
+  double energy;     // elastic energy stored
+  double k_t;        // tangential spring stiffness at this overlap
+};
+
+struct HertzNormal {
+  static NormalResult eval(const PairParams& p, double overlap, double r_eff) {
+    const double a = std::sqrt(r_eff * overlap);  // contact radius
+    const double kn = 2.0 * p.e_star * a;
+    return {kn * overlap * (2.0 / 3.0), kn, kn * overlap * overlap * (4.0 / 15.0), 8.0 * p.g_star * a};
+  }
+};
+
+}  // namespace arkdem

@@ -1,0 +1,32 @@
+// Candidate contacts within a skin: particle pairs with |xi - xj| < ri + rj + skin and particle-wall pairs with
+// signed distance < r + skin. Built on a uniform cell grid (serial, O(N)); a brute-force O(N^2) reference sits
+// beside it for the tests. Lists are sorted lexicographically (first, second), first < second.
+#pragma once
+#include <cstdint>
+#include <vector>
+
+#include "arkdem/scene.hpp"
+#include "arkdem/state.hpp"
+
+namespace arkdem {
+
+struct PairList {
+  std::vector<std::uint32_t> first, second;
+  std::size_t size() const { return first.size(); }
+  void clear() { first.clear(); second.clear(); }
+};
+
+void build_pairs_cell_grid(const std::vector<Vec3>& x, const std::vector<double>& radius,
+                           const std::vector<std::uint8_t>& active, double skin, PairList& out);
+void build_pairs_brute_force(const std::vector<Vec3>& x, const std::vector<double>& radius,
+                             const std::vector<std::uint8_t>& active, double skin, PairList& out);
+// Wall candidates: first = particle, second = wall index.
+void build_wall_pairs(const std::vector<Vec3>& x, const std::vector<double>& radius,
+                      const std::vector<std::uint8_t>& active, const std::vector<PlaneWall>& walls, double skin,
+                      PairList& out);
+
+// Copies history from an old sorted list to a new sorted one for the pairs present in both; others start at 0.
+void transfer_history(const PairList& old_list, const std::vector<Vec3>& old_history, const PairList& new_list,
+                      std::vector<Vec3>& new_history);
+
+}  // namespace arkdem

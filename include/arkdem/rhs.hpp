@@ -1,0 +1,98 @@
+// DemSystem: the one physics entry point. It owns the state, the neighbour lists with their committed
+// tangential histories, and evaluates forces and torques of the current state (contacts, walls, external field).
+// Integrators are thin drivers over it: they move x, v, w and call compute_forces() / commit_history().
+#pragma once
+#include <cstdint>
+#include <string>
+#include <vector>
+
+#include "arkdem/contact/pair_params.hpp"
+#include "arkdem/neighbor/cell_grid.hpp"
+#include "arkdem/scene.hpp"
+#include "arkdem/state.hpp"
+
+namespace arkdem {
+
+struct Energies {
+  double kinetic_translational = 0, kinetic_rotational = 0, elastic = 0, dissipated = 0, external_work = 0;
+  double removed = 0;  // kinetic energy carried out of the domain by deactivated particles
+  // Energy not accounted for: positive when the system gained energy from nowhere.
+  double excess(double initial_total) const {
+    return kinetic_translational + kinetic_rotational + elastic + dissipated + removed - initial_total - external_work;
+  }
+  double mechanical() const { return kinetic_translational + kinetic_rotational + elastic; }
+};
+
+struct ForceOutput {
+  std::vector<Vec3> force, torque;              // per particle (torque empty without rotation)
+  std::vector<double> dissipation_rate, slip;   // per particle: W, and J lost to Coulomb slip this evaluation
+  // per candidate pair / wall pair
+  std::vector<Vec3> pair_force, pair_torque_i, pair_torque_j, pair_history;
+  std::vector<double> pair_energy, pair_dissipation, pair_slip;
+  std::vector<Vec3> wall_force, wall_torque, wall_history;
+  std::vector<double> wall_energy, wall_dissipation, wall_slip;
+  double max_overlap_ratio = 0;  // max overlap / smaller radius
+  std::int64_t max_overlap_particle = -1;
+  std::size_t touching = 0;      // contacts with positive overlap (particle and wall)
+};
+
+class DemSystem {
+ public:
+  explicit DemSystem(const Scene& scene);
+
+  const Scene& scene() const { return scene_; }
+  const ParticleProps& props() const { return props_; }
+  const PairTable& pair_table() const { return table_; }
+  State& state() { return state_; }
+  const State& state() const { return state_; }
+  const ForceOutput& forces() const { return out_; }
+  bool rotation() const { return rotation_; }
+  bool history() const { return history_; }
+  double skin() const { return skin_; }
+  std::size_t rebuilds() const { return rebuilds_; }
+  const PairList& pairs() const { return pairs_; }
+  const PairList& wall_pairs() const { return wall_pairs_; }
+
+  // Rebuilds the candidate lists if any particle may have moved more than skin/2 since the last build.
+  void update_neighbors(bool force_rebuild = false);
+  // Forces and torques at the current state; `h` is the time over which the tangential history is advanced
+  // with the current relative velocity (the step for velocity Verlet; 0 for an RK stage).
+  void compute_forces(double h);
+  // Makes the histories computed by the last compute_forces() the committed ones.
+  void commit_history();
+  // Deactivates particles whose centre left the simulation domain; returns how many did.
+  std::size_t apply_domain();
+
+  Energies energies() const;
+  double initial_energy() const { return initial_energy_; }
+  // Adds the dissipation of the last force evaluation over `dt` to the per-particle accounts.
+  void accumulate_dissipation(std::size_t k, double dt) { dissipated_[k] += dt * out_.dissipation_rate[k] + out_.slip[k]; }
+
+ private:
+  template <class Law, bool Rot> void pair_loop(double h);
+  template <class Law, bool Rot> void wall_loop(double h);
+  void reduce();
+
+  Scene scene_;
+  PairTable table_;
+  ParticleProps props_;
+  State state_;
+  std::vector<Vec3> x0_;           // initial positions (external work)
+  std::vector<double> dissipated_; // per particle
+  double removed_ = 0;
+  double initial_energy_ = 0;
+  bool rotation_ = false, history_ = false;
+  bool mixed_models_ = false;
+  double skin_ = 0;
+  PairList pairs_, wall_pairs_;
+  std::vector<Vec3> pair_hist_, wall_hist_;
+  std::vector<std::uint32_t> second_offsets_, second_index_;  // incidence of particles as `second`
+  std::vector<std::uint32_t> first_offsets_, wall_offsets_;
+  std::vector<Vec3> x_at_build_;
+  std::size_t rebuilds_ = 0;
+  ForceOutput out_;
+  PairList scratch_;
+  std::vector<Vec3> scratch_hist_;
+};
+
+}  // namespace arkdem

@@ -1,0 +1,90 @@
+// The scene as plain data: what a scene file describes, after validation and generator expansion.
+// Nothing here computes physics; see contact/pair_params.hpp for the per-pair constants derived from it.
+#pragma once
+#include <optional>
+#include <string>
+#include <vector>
+
+#include "arkdem/vec3.hpp"
+
+namespace arkdem {
+
+struct Material {
+  std::string name;
+  double density = 0;         // kg/m^3
+  double youngs_modulus = 0;  // Pa
+  double poisson_ratio = 0;   // -
+};
+
+enum class ContactModel { HertzMindlin, Linear };
+enum class DampingModel { Calibrated, Musen };
+
+// Material index used for the built-in rigid wall material (infinitely stiff, immovable).
+inline constexpr int kRigidMaterial = -1;
+
+struct Interaction {
+  int material_a = 0, material_b = 0;  // indices into Scene::materials, or kRigidMaterial
+  ContactModel model = ContactModel::HertzMindlin;
+  DampingModel damping = DampingModel::Calibrated;
+  double restitution = 1.0;
+  double sliding_friction = 0.0;
+  double rolling_friction = 0.0;
+  double normal_stiffness = 0.0;      // N/m, linear model only
+  double tangential_stiffness = 0.0;  // N/m, linear model only
+};
+
+struct Particle {
+  Vec3 position, velocity, angular_velocity;
+  double radius = 0;
+  int material = 0;
+};
+
+struct PlaneWall {
+  Vec3 point;
+  Vec3 normal;  // unit, pointing into the half-space where particles live
+  int material = kRigidMaterial;
+};
+
+struct Domain {
+  Vec3 min, max;
+  bool contains(const Vec3& p) const {
+    return p.x >= min.x && p.x <= max.x && p.y >= min.y && p.y <= max.y && p.z >= min.z && p.z <= max.z;
+  }
+};
+
+enum class IntegratorKind { Verlet, Leapfrog };
+
+struct InstabilityLimits {
+  double max_overlap_fraction = 0.25;  // overlap / smaller radius beyond which a run is declared unstable
+  double energy_growth = 0.5;          // allowed excess energy, as a fraction of the reference energy
+};
+
+struct SimulatorSettings {
+  double simulation_step = 0;                       // s; resolved (a fraction of the recommended step is resolved at load)
+  std::optional<double> step_fraction_of_recommended;  // set when the file asked for a fraction
+  double saving_step = 0;
+  double end_time = 0;
+  Vec3 external_acceleration;
+  std::optional<Domain> domain;
+  bool save_collisions = false;
+  IntegratorKind integrator = IntegratorKind::Verlet;
+  std::optional<double> neighbor_skin;  // m; default 0.5 x smallest radius
+  InstabilityLimits instability;
+};
+
+struct Scene {
+  std::vector<Material> materials;
+  std::vector<Interaction> interactions;
+  std::vector<Particle> particles;  // explicit particles first, then generators, in file order
+  std::vector<PlaneWall> walls;
+  SimulatorSettings simulator;
+  std::string source_json;  // the scene as run (JSON text), stored in the result file
+
+  // Name of a material index (including the rigid one) for messages.
+  std::string material_name(int m) const { return m == kRigidMaterial ? "rigid" : materials.at(m).name; }
+};
+
+const char* to_string(IntegratorKind k);
+std::optional<IntegratorKind> integrator_from_string(const std::string& s);
+
+}  // namespace arkdem

@@ -1,0 +1,24 @@
+// Dynamic state and fixed per-particle properties, as SoA arrays sized by what the scene needs:
+// x and v always; w only when something in the scene can make torque (friction or rolling resistance).
+#pragma once
+#include <cstdint>
+#include <vector>
+
+#include "arkdem/vec3.hpp"
+
+namespace arkdem {
+
+struct ParticleProps {
+  std::vector<double> radius, mass, inv_mass, inv_inertia;  // inertia of a solid sphere 2/5 m R^2
+  std::vector<int> material;
+  std::size_t size() const { return radius.size(); }
+};
+
+struct State {
+  std::vector<Vec3> x, v, w;  // w is empty when the scene has no rotation
+  std::vector<std::uint8_t> active;
+  std::size_t size() const { return x.size(); }
+  bool has_rotation() const { return !w.empty(); }
+};
+
+}  // namespace arkdem

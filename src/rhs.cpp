@@ -1,0 +1,315 @@
+#include "arkdem/rhs.hpp"
+
+#include <algorithm>
+#include <cmath>
+#include <numbers>
+
+#include "arkdem/contact/contact.hpp"
+
+namespace arkdem {
+
+namespace {
+// Per-pair dispatch for scenes that mix contact models; scenes with one model dispatch once per sweep.
+struct MixedNormal {
+  static NormalResult eval(const PairParams& p, double overlap, double r_eff) {
+    return p.model == ContactModel::Linear ? LinearNormal::eval(p, overlap, r_eff)
+                                           : HertzNormal::eval(p, overlap, r_eff);
+  }
+};
+
+struct OverlapMax {
+  double ratio = 0;
+  std::int64_t particle = -1;
+  void take(double r, std::int64_t p) {
+    if (r > ratio || (r == ratio && p >= 0 && (particle < 0 || p < particle))) { ratio = r; particle = p; }
+  }
+};
+}  // namespace
+
+DemSystem::DemSystem(const Scene& scene) : scene_(scene), table_(build_pair_table(scene)) {
+  const std::size_t n = scene.particles.size();
+  props_.radius.resize(n); props_.mass.resize(n); props_.inv_mass.resize(n); props_.inv_inertia.resize(n);
+  props_.material.resize(n);
+  rotation_ = table_.any_tangential() || table_.any_rolling();
+  history_ = table_.any_tangential();
+  mixed_models_ = table_.any_model(ContactModel::Linear) && table_.any_model(ContactModel::HertzMindlin);
+  state_.x.resize(n); state_.v.resize(n); state_.active.assign(n, 1);
+  if (rotation_) state_.w.resize(n);
+  double rmin = std::numeric_limits<double>::max();
+  for (std::size_t i = 0; i < n; ++i) {
+    const Particle& p = scene.particles[i];
+    const double rho = scene.materials[p.material].density;
+    const double m = 4.0 / 3.0 * std::numbers::pi * p.radius * p.radius * p.radius * rho;
+    props_.radius[i] = p.radius;
+    props_.mass[i] = m;
+    props_.inv_mass[i] = 1.0 / m;
+    props_.inv_inertia[i] = 1.0 / (0.4 * m * p.radius * p.radius);
+    props_.material[i] = p.material;
+    state_.x[i] = p.position;
+    state_.v[i] = p.velocity;
+    if (rotation_) state_.w[i] = p.angular_velocity;
+    rmin = std::min(rmin, p.radius);
+  }
+  skin_ = scene.simulator.neighbor_skin ? *scene.simulator.neighbor_skin : (n ? 0.5 * rmin : 0.0);
+  x0_ = state_.x;
+  dissipated_.assign(n, 0.0);
+  out_.force.assign(n, Vec3{});
+  if (rotation_) out_.torque.assign(n, Vec3{});
+  out_.dissipation_rate.assign(n, 0.0);
+  out_.slip.assign(n, 0.0);
+  update_neighbors(true);
+  compute_forces(0.0);
+  commit_history();
+  initial_energy_ = energies().mechanical();
+}
+
+void DemSystem::update_neighbors(bool force_rebuild) {
+  const std::size_t n = state_.size();
+  if (!force_rebuild) {
+    double max_d2 = 0;
+#pragma omp parallel for reduction(max : max_d2) schedule(static)
+    for (std::size_t i = 0; i < n; ++i)
+      if (state_.active[i]) max_d2 = std::max(max_d2, norm2(state_.x[i] - x_at_build_[i]));
+    if (4.0 * max_d2 <= skin_ * skin_) return;
+  }
+  ++rebuilds_;
+  x_at_build_ = state_.x;
+  // Particle pairs: history follows the pair across the rebuild.
+  build_pairs_cell_grid(state_.x, props_.radius, state_.active, skin_, scratch_);
+  if (history_) { transfer_history(pairs_, pair_hist_, scratch_, scratch_hist_); std::swap(pair_hist_, scratch_hist_); }
+  std::swap(pairs_, scratch_);
+  build_wall_pairs(state_.x, props_.radius, state_.active, scene_.walls, skin_, scratch_);
+  if (history_) { transfer_history(wall_pairs_, wall_hist_, scratch_, scratch_hist_); std::swap(wall_hist_, scratch_hist_); }
+  std::swap(wall_pairs_, scratch_);
+  if (!history_) { pair_hist_.assign(pairs_.size(), Vec3{}); wall_hist_.assign(wall_pairs_.size(), Vec3{}); }
+
+  // Incidence: rows of `first` and of walls are contiguous (sorted lists); `second` needs a transposed index.
+  auto offsets_of = [n](const std::vector<std::uint32_t>& keys, std::vector<std::uint32_t>& off) {
+    off.assign(n + 1, 0);
+    for (std::uint32_t k : keys) ++off[k + 1];
+    for (std::size_t i = 0; i < n; ++i) off[i + 1] += off[i];
+  };
+  offsets_of(pairs_.first, first_offsets_);
+  offsets_of(wall_pairs_.first, wall_offsets_);
+  offsets_of(pairs_.second, second_offsets_);
+  second_index_.resize(pairs_.size());
+  {
+    std::vector<std::uint32_t> fill(second_offsets_.begin(), second_offsets_.end() - 1);
+    for (std::size_t p = 0; p < pairs_.size(); ++p) second_index_[fill[pairs_.second[p]]++] = static_cast<std::uint32_t>(p);
+  }
+  const std::size_t np = pairs_.size(), nw = wall_pairs_.size();
+  out_.pair_force.resize(np); out_.pair_history.resize(np); out_.pair_energy.resize(np);
+  out_.pair_dissipation.resize(np); out_.pair_slip.resize(np);
+  out_.wall_force.resize(nw); out_.wall_history.resize(nw); out_.wall_energy.resize(nw);
+  out_.wall_dissipation.resize(nw); out_.wall_slip.resize(nw);
+  if (rotation_) { out_.pair_torque_i.resize(np); out_.pair_torque_j.resize(np); out_.wall_torque.resize(nw); }
+}
+
+template <class Law, bool Rot>
+void DemSystem::pair_loop(double h) {
+  const std::size_t np = pairs_.size();
+  const auto& x = state_.x; const auto& v = state_.v; const auto& w = state_.w; const auto& act = state_.active;
+  const auto& rad = props_.radius; const auto& mass = props_.mass; const auto& mat = props_.material;
+  OverlapMax best;
+  std::size_t touching = 0;
+#pragma omp parallel
+  {
+    OverlapMax mine;
+    std::size_t my_touching = 0;
+#pragma omp for schedule(static)
+    for (std::size_t p = 0; p < np; ++p) {
+      const std::uint32_t i = pairs_.first[p], j = pairs_.second[p];
+      const Vec3 d = x[i] - x[j];
+      const double rsum = rad[i] + rad[j];
+      const double dist2 = norm2(d);
+      if (!act[i] || !act[j] || dist2 >= rsum * rsum) {
+        out_.pair_force[p] = {}; out_.pair_history[p] = {}; out_.pair_energy[p] = 0;
+        out_.pair_dissipation[p] = 0; out_.pair_slip[p] = 0;
+        if constexpr (Rot) { out_.pair_torque_i[p] = {}; out_.pair_torque_j[p] = {}; }
+        continue;
+      }
+      ++my_touching;
+      ContactGeometry g;
+      const double dist = std::sqrt(dist2);
+      g.n = d * (1.0 / dist);
+      g.overlap = rsum - dist;
+      g.r_eff = rad[i] * rad[j] / rsum;
+      g.m_eff = mass[i] * mass[j] / (mass[i] + mass[j]);
+      g.v_rel = v[i] - v[j];
+      if constexpr (Rot) {
+        g.arm_i = -(rad[i] - 0.5 * g.overlap) * g.n;
+        g.arm_j = (rad[j] - 0.5 * g.overlap) * g.n;
+        g.v_rel += cross(w[i], g.arm_i) - cross(w[j], g.arm_j);
+        g.w_rel = w[i] - w[j];
+      }
+      g.v_n = dot(g.v_rel, g.n);
+      g.v_t = g.v_rel - g.v_n * g.n;
+      const PairParams& pp = table_.params[table_.lookup(mat[i], mat[j])];
+      const ContactResult r = evaluate_contact<Law, Rot>(pp, g, pair_hist_[p], h);
+      out_.pair_force[p] = r.force;
+      out_.pair_history[p] = r.history;
+      out_.pair_energy[p] = r.energy;
+      out_.pair_dissipation[p] = r.dissipation_power;
+      out_.pair_slip[p] = r.slip_loss;
+      if constexpr (Rot) { out_.pair_torque_i[p] = r.torque_i; out_.pair_torque_j[p] = r.torque_j; }
+      const double ratio = g.overlap / std::min(rad[i], rad[j]);
+      if (ratio > mine.ratio) mine.take(ratio, rad[i] <= rad[j] ? i : j);
+    }
+#pragma omp critical
+    {
+      best.take(mine.ratio, mine.particle);
+      touching += my_touching;
+    }
+  }
+  out_.max_overlap_ratio = best.ratio;
+  out_.max_overlap_particle = best.particle;
+  out_.touching = touching;
+}
+
+template <class Law, bool Rot>
+void DemSystem::wall_loop(double h) {
+  const std::size_t nw = wall_pairs_.size();
+  const auto& x = state_.x; const auto& v = state_.v; const auto& w = state_.w; const auto& act = state_.active;
+  const auto& rad = props_.radius; const auto& mass = props_.mass; const auto& mat = props_.material;
+  OverlapMax best{out_.max_overlap_ratio, out_.max_overlap_particle};
+  std::size_t touching = 0;
+#pragma omp parallel
+  {
+    OverlapMax mine;
+    std::size_t my_touching = 0;
+#pragma omp for schedule(static)
+    for (std::size_t q = 0; q < nw; ++q) {
+      const std::uint32_t i = wall_pairs_.first[q];
+      const PlaneWall& wall = scene_.walls[wall_pairs_.second[q]];
+      const double dist = dot(x[i] - wall.point, wall.normal);
+      if (!act[i] || dist >= rad[i]) {
+        out_.wall_force[q] = {}; out_.wall_history[q] = {}; out_.wall_energy[q] = 0;
+        out_.wall_dissipation[q] = 0; out_.wall_slip[q] = 0;
+        if constexpr (Rot) out_.wall_torque[q] = {};
+        continue;
+      }
+      ++my_touching;
+      ContactGeometry g;
+      g.n = wall.normal;
+      g.overlap = rad[i] - dist;
+      g.r_eff = rad[i];
+      g.m_eff = mass[i];
+      g.v_rel = v[i];
+      if constexpr (Rot) {
+        g.arm_i = -dist * g.n;
+        g.v_rel += cross(w[i], g.arm_i);
+        g.w_rel = w[i];
+      }
+      g.v_n = dot(g.v_rel, g.n);
+      g.v_t = g.v_rel - g.v_n * g.n;
+      const PairParams& pp = table_.params[table_.lookup(mat[i], wall.material)];
+      const ContactResult r = evaluate_contact<Law, Rot>(pp, g, wall_hist_[q], h);
+      out_.wall_force[q] = r.force;
+      out_.wall_history[q] = r.history;
+      out_.wall_energy[q] = r.energy;
+      out_.wall_dissipation[q] = r.dissipation_power;
+      out_.wall_slip[q] = r.slip_loss;
+      if constexpr (Rot) out_.wall_torque[q] = r.torque_i;
+      const double ratio = g.overlap / rad[i];
+      if (ratio > mine.ratio) mine.take(ratio, i);
+    }
+#pragma omp critical
+    {
+      best.take(mine.ratio, mine.particle);
+      touching += my_touching;
+    }
+  }
+  out_.max_overlap_ratio = best.ratio;
+  out_.max_overlap_particle = best.particle;
+  out_.touching += touching;
+}
+
+void DemSystem::reduce() {
+  const std::size_t n = state_.size();
+  const Vec3 g = scene_.simulator.external_acceleration;
+#pragma omp parallel for schedule(static)
+  for (std::size_t k = 0; k < n; ++k) {
+    Vec3 f{}, m{};
+    double rate = 0, slip = 0;
+    if (state_.active[k]) {
+      f = props_.mass[k] * g;
+      for (std::uint32_t p = first_offsets_[k]; p < first_offsets_[k + 1]; ++p) {
+        f += out_.pair_force[p];
+        if (rotation_) m += out_.pair_torque_i[p];
+        rate += 0.5 * out_.pair_dissipation[p];
+        slip += 0.5 * out_.pair_slip[p];
+      }
+      for (std::uint32_t s = second_offsets_[k]; s < second_offsets_[k + 1]; ++s) {
+        const std::uint32_t p = second_index_[s];
+        f -= out_.pair_force[p];
+        if (rotation_) m += out_.pair_torque_j[p];
+        rate += 0.5 * out_.pair_dissipation[p];
+        slip += 0.5 * out_.pair_slip[p];
+      }
+      for (std::uint32_t q = wall_offsets_[k]; q < wall_offsets_[k + 1]; ++q) {
+        f += out_.wall_force[q];
+        if (rotation_) m += out_.wall_torque[q];
+        rate += out_.wall_dissipation[q];
+        slip += out_.wall_slip[q];
+      }
+    }
+    out_.force[k] = f;
+    if (rotation_) out_.torque[k] = m;
+    out_.dissipation_rate[k] = rate;
+    out_.slip[k] = slip;
+  }
+}
+
+void DemSystem::compute_forces(double h) {
+  if (mixed_models_) {
+    if (rotation_) { pair_loop<MixedNormal, true>(h); wall_loop<MixedNormal, true>(h); }
+    else { pair_loop<MixedNormal, false>(h); wall_loop<MixedNormal, false>(h); }
+  } else if (table_.any_model(ContactModel::Linear)) {
+    if (rotation_) { pair_loop<LinearNormal, true>(h); wall_loop<LinearNormal, true>(h); }
+    else { pair_loop<LinearNormal, false>(h); wall_loop<LinearNormal, false>(h); }
+  } else {
+    if (rotation_) { pair_loop<HertzNormal, true>(h); wall_loop<HertzNormal, true>(h); }
+    else { pair_loop<HertzNormal, false>(h); wall_loop<HertzNormal, false>(h); }
+  }
+  reduce();
+}
+
+void DemSystem::commit_history() {
+  if (!history_) return;
+  std::copy(out_.pair_history.begin(), out_.pair_history.end(), pair_hist_.begin());
+  std::copy(out_.wall_history.begin(), out_.wall_history.end(), wall_hist_.begin());
+}
+
+std::size_t DemSystem::apply_domain() {
+  if (!scene_.simulator.domain) return 0;
+  const Domain& dom = *scene_.simulator.domain;
+  std::size_t count = 0;
+  for (std::size_t i = 0; i < state_.size(); ++i) {
+    if (state_.active[i] && !dom.contains(state_.x[i])) {
+      state_.active[i] = 0;
+      ++count;
+      double ke = 0.5 * props_.mass[i] * norm2(state_.v[i]);
+      if (rotation_) ke += 0.5 / props_.inv_inertia[i] * norm2(state_.w[i]);
+      removed_ += ke;
+    }
+  }
+  return count;
+}
+
+Energies DemSystem::energies() const {
+  Energies e;
+  const Vec3 g = scene_.simulator.external_acceleration;
+  for (std::size_t i = 0; i < state_.size(); ++i) {
+    e.dissipated += dissipated_[i];
+    e.external_work += props_.mass[i] * dot(g, state_.x[i] - x0_[i]);
+    if (!state_.active[i]) continue;
+    e.kinetic_translational += 0.5 * props_.mass[i] * norm2(state_.v[i]);
+    if (rotation_) e.kinetic_rotational += 0.5 / props_.inv_inertia[i] * norm2(state_.w[i]);
+  }
+  for (double u : out_.pair_energy) e.elastic += u;
+  for (double u : out_.wall_energy) e.elastic += u;
+  e.removed = removed_;
+  return e;
+}
+
+}  // namespace arkdem

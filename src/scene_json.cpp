@@ -1,0 +1,489 @@
+#include "arkdem/scene_json.hpp"
+
+#include <algorithm>
+#include <cmath>
+#include <fstream>
+#include <map>
+#include <nlohmann/json.hpp>
+#include <numbers>
+#include <random>
+#include <set>
+#include <sstream>
+
+#include "arkdem/timestep.hpp"
+
+namespace arkdem {
+
+const char* to_string(IntegratorKind k) { return k == IntegratorKind::Verlet ? "verlet" : "leapfrog"; }
+
+std::optional<IntegratorKind> integrator_from_string(const std::string& s) {
+  if (s == "verlet") return IntegratorKind::Verlet;
+  if (s == "leapfrog") return IntegratorKind::Leapfrog;
+  return std::nullopt;
+}
+
+namespace {
+
+using json = nlohmann::json;
+
+std::size_t edit_distance(const std::string& a, const std::string& b) {
+  std::vector<std::size_t> prev(b.size() + 1), cur(b.size() + 1);
+  for (std::size_t j = 0; j <= b.size(); ++j) prev[j] = j;
+  for (std::size_t i = 1; i <= a.size(); ++i) {
+    cur[0] = i;
+    for (std::size_t j = 1; j <= b.size(); ++j)
+      cur[j] = std::min({prev[j] + 1, cur[j - 1] + 1, prev[j - 1] + (a[i - 1] == b[j - 1] ? 0 : 1)});
+    std::swap(prev, cur);
+  }
+  return prev[b.size()];
+}
+
+std::string nearest(const std::string& word, const std::vector<std::string>& options) {
+  std::string best;
+  std::size_t best_d = std::string::npos;
+  for (const auto& o : options) {
+    const std::size_t d = edit_distance(word, o);
+    if (d < best_d) { best_d = d; best = o; }
+  }
+  return best;
+}
+
+std::string join(const std::vector<std::string>& v) {
+  std::string s;
+  for (std::size_t i = 0; i < v.size(); ++i) s += (i ? ", " : "") + ("'" + v[i] + "'");
+  return s;
+}
+
+std::string fmt(double x) {
+  std::ostringstream o;
+  o.precision(6);
+  o << x;
+  return o.str();
+}
+
+// A JSON value with its path, so that every rule can name where it was broken.
+class Node {
+ public:
+  Node(const json& j, std::string path, const std::string& origin) : j_(j), path_(std::move(path)), origin_(origin) {}
+
+  [[noreturn]] void fail(const std::string& rule) const {
+    throw SceneError(origin_ + ": " + (path_.empty() ? "(top level)" : path_) + ": " + rule);
+  }
+  const std::string& path() const { return path_; }
+  const json& raw() const { return j_; }
+
+  std::string key_path(const std::string& key) const { return path_.empty() ? key : path_ + "." + key; }
+  bool has(const std::string& key) const { return j_.is_object() && j_.contains(key); }
+  Node operator[](const std::string& key) const {
+    if (!has(key)) Node(j_, key_path(key), origin_).fail("is required");
+    return Node(j_.at(key), key_path(key), origin_);
+  }
+  Node at(std::size_t k) const { return Node(j_.at(k), path_ + "[" + std::to_string(k) + "]", origin_); }
+
+  void object(const std::vector<std::string>& allowed) const {
+    if (!j_.is_object()) fail("must be an object, got " + type_name());
+    for (auto it = j_.begin(); it != j_.end(); ++it) {
+      if (std::find(allowed.begin(), allowed.end(), it.key()) == allowed.end())
+        Node(it.value(), key_path(it.key()), origin_)
+            .fail("unknown key (did you mean '" + nearest(it.key(), allowed) + "'? allowed: " + join(allowed) + ")");
+    }
+  }
+  std::size_t array(std::size_t min_size = 0) const {
+    if (!j_.is_array()) fail("must be an array, got " + type_name());
+    if (j_.size() < min_size) fail("must have at least " + std::to_string(min_size) + " element(s)");
+    return j_.size();
+  }
+  double number() const {
+    if (!j_.is_number()) fail("must be a number, got " + type_name());
+    const double x = j_.get<double>();
+    if (!std::isfinite(x)) fail("must be a finite number");
+    return x;
+  }
+  double positive() const {
+    const double x = number();
+    if (!(x > 0)) fail("must be > 0, got " + fmt(x));
+    return x;
+  }
+  double non_negative() const {
+    const double x = number();
+    if (!(x >= 0)) fail("must be >= 0, got " + fmt(x));
+    return x;
+  }
+  long integer(long min_value) const {
+    if (!j_.is_number_integer()) fail("must be an integer, got " + type_name());
+    const long v = j_.get<long>();
+    if (v < min_value) fail("must be >= " + std::to_string(min_value) + ", got " + std::to_string(v));
+    return v;
+  }
+  bool boolean() const {
+    if (!j_.is_boolean()) fail("must be true or false, got " + type_name());
+    return j_.get<bool>();
+  }
+  std::string string() const {
+    if (!j_.is_string()) fail("must be a string, got " + type_name());
+    return j_.get<std::string>();
+  }
+  std::string one_of(const std::vector<std::string>& options) const {
+    const std::string s = string();
+    if (std::find(options.begin(), options.end(), s) == options.end())
+      fail("'" + s + "' is not one of " + join(options) + " (did you mean '" + nearest(s, options) + "'?)");
+    return s;
+  }
+  Vec3 vec3() const {
+    if (!j_.is_array() || j_.size() != 3) fail("must be an array of 3 numbers");
+    return {at(0).number(), at(1).number(), at(2).number()};
+  }
+
+  double number_or(const std::string& key, double dflt) const { return has(key) ? (*this)[key].number() : dflt; }
+  double non_negative_or(const std::string& key, double dflt) const {
+    return has(key) ? (*this)[key].non_negative() : dflt;
+  }
+  Vec3 vec3_or(const std::string& key, Vec3 dflt) const { return has(key) ? (*this)[key].vec3() : dflt; }
+
+ private:
+  std::string type_name() const {
+    if (j_.is_boolean()) return "a boolean";
+    if (j_.is_number()) return "a number";
+    if (j_.is_string()) return "a string";
+    if (j_.is_array()) return "an array";
+    if (j_.is_object()) return "an object";
+    return "null";
+  }
+  const json& j_;
+  std::string path_;
+  const std::string& origin_;
+};
+
+struct Parser {
+  const std::string& origin;
+  Scene scene;
+  std::map<std::string, int> material_index;
+  std::vector<std::string> particle_path;  // for messages
+
+  int material_ref(const Node& n, bool allow_rigid) const {
+    const std::string name = n.string();
+    if (name == "rigid") {
+      if (!allow_rigid) n.fail("'rigid' is a wall material; particles need an ordinary material");
+      return kRigidMaterial;
+    }
+    auto it = material_index.find(name);
+    if (it == material_index.end()) {
+      std::vector<std::string> names;
+      for (auto& [k, v] : material_index) names.push_back(k);
+      if (allow_rigid) names.push_back("rigid");
+      n.fail("unknown material '" + name + "' (did you mean '" + nearest(name, names) + "'?)");
+    }
+    return it->second;
+  }
+
+  void materials(const Node& root) {
+    const Node list = root["materials"];
+    const std::size_t n = list.array(1);
+    for (std::size_t k = 0; k < n; ++k) {
+      const Node m = list.at(k);
+      m.object({"name", "density", "youngs_modulus", "poisson_ratio"});
+      Material mat;
+      mat.name = m["name"].string();
+      if (mat.name == "rigid") m["name"].fail("'rigid' is the built-in wall material and cannot be redefined");
+      if (mat.name.empty()) m["name"].fail("must not be empty");
+      if (material_index.count(mat.name)) m["name"].fail("duplicate material name '" + mat.name + "'");
+      mat.density = m["density"].positive();
+      mat.youngs_modulus = m["youngs_modulus"].positive();
+      mat.poisson_ratio = m["poisson_ratio"].number();
+      if (!(mat.poisson_ratio > -1.0 && mat.poisson_ratio < 0.5))
+        m["poisson_ratio"].fail("must lie in (-1, 0.5), got " + fmt(mat.poisson_ratio));
+      material_index[mat.name] = static_cast<int>(scene.materials.size());
+      scene.materials.push_back(mat);
+    }
+  }
+
+  void interactions(const Node& root) {
+    const Node list = root["interactions"];
+    const std::size_t n = list.array(1);
+    std::set<std::pair<int, int>> seen;
+    for (std::size_t k = 0; k < n; ++k) {
+      const Node in = list.at(k);
+      Interaction it;
+      const std::string model = in["model"].one_of({"hertz_mindlin", "linear"});
+      it.model = model == "linear" ? ContactModel::Linear : ContactModel::HertzMindlin;
+      std::vector<std::string> keys{"materials", "model", "restitution", "sliding_friction", "rolling_friction", "damping"};
+      if (it.model == ContactModel::Linear) { keys.push_back("normal_stiffness"); keys.push_back("tangential_stiffness"); }
+      in.object(keys);
+      const Node mats = in["materials"];
+      if (!mats.raw().is_array() || mats.raw().size() != 2) mats.fail("must be an array of two material names");
+      it.material_a = material_ref(mats.at(0), true);
+      it.material_b = material_ref(mats.at(1), true);
+      if (it.material_a == kRigidMaterial && it.material_b == kRigidMaterial)
+        mats.fail("two rigid bodies never interact; at least one material must be a particle material");
+      const auto key = std::minmax(it.material_a, it.material_b);
+      if (!seen.insert(key).second)
+        mats.fail("duplicate interaction for the pair ('" + scene.material_name(key.first) + "', '" +
+                  scene.material_name(key.second) + "')");
+      it.restitution = in["restitution"].number();
+      if (!(it.restitution > 0 && it.restitution <= 1))
+        in["restitution"].fail("must lie in (0, 1], got " + fmt(it.restitution));
+      it.sliding_friction = in.non_negative_or("sliding_friction", 0.0);
+      it.rolling_friction = in.non_negative_or("rolling_friction", 0.0);
+      if (in.has("damping"))
+        it.damping = in["damping"].one_of({"calibrated", "musen"}) == "musen" ? DampingModel::Musen
+                                                                             : DampingModel::Calibrated;
+      if (it.model == ContactModel::Linear) {
+        it.normal_stiffness = in["normal_stiffness"].positive();
+        it.tangential_stiffness = in.non_negative_or("tangential_stiffness", 0.0);
+        if (it.sliding_friction > 0 && it.tangential_stiffness <= 0)
+          in["tangential_stiffness"].fail("must be > 0 when sliding_friction > 0 (the tangential spring carries friction)");
+      }
+      scene.interactions.push_back(it);
+    }
+  }
+
+  void add_particle(const Particle& p, std::string path) {
+    scene.particles.push_back(p);
+    particle_path.push_back(std::move(path));
+  }
+
+  void particles(const Node& root) {
+    if (!root.has("particles")) return;
+    const Node list = root["particles"];
+    const std::size_t n = list.array();
+    for (std::size_t k = 0; k < n; ++k) {
+      const Node pn = list.at(k);
+      pn.object({"position", "velocity", "angular_velocity", "radius", "material"});
+      Particle p;
+      p.position = pn["position"].vec3();
+      p.velocity = pn.vec3_or("velocity", {});
+      p.angular_velocity = pn.vec3_or("angular_velocity", {});
+      p.radius = pn["radius"].positive();
+      p.material = material_ref(pn["material"], false);
+      add_particle(p, pn.path());
+    }
+  }
+
+  void generators(const Node& root) {
+    if (!root.has("generators")) return;
+    const Node list = root["generators"];
+    const std::size_t n = list.array();
+    for (std::size_t k = 0; k < n; ++k) {
+      const Node g = list.at(k);
+      if (!g.raw().is_object()) g.fail("must be an object");
+      g["type"].one_of({"lattice"});
+      lattice(g);
+    }
+  }
+
+  // Lattice: `counts` unit cells per axis, `spacing` the nearest-neighbour centre distance.
+  // sc 1 particle per cell (a = s); bcc 2 (a = 2 s / sqrt 3); fcc 4 (a = s sqrt 2);
+  // hcp 4 per orthorhombic cell (a = s, b = s sqrt 3, c = s sqrt(8/3)).
+  void lattice(const Node& g) {
+    g.object({"type", "packing", "counts", "spacing", "origin", "radius", "material", "velocity",
+              "angular_velocity", "random_velocity"});
+    const std::string packing = g["packing"].one_of({"sc", "bcc", "fcc", "hcp"});
+    const Node cn = g["counts"];
+    if (!cn.raw().is_array() || cn.raw().size() != 3) cn.fail("must be an array of 3 integers");
+    long counts[3];
+    for (int a = 0; a < 3; ++a) counts[a] = cn.at(a).integer(1);
+    const double s = g["spacing"].positive();
+    const Vec3 origin = g.vec3_or("origin", {});
+    Particle proto;
+    proto.radius = g["radius"].positive();
+    proto.material = material_ref(g["material"], false);
+    proto.velocity = g.vec3_or("velocity", {});
+    proto.angular_velocity = g.vec3_or("angular_velocity", {});
+    double amplitude = 0;
+    std::uint64_t seed = 0;
+    if (g.has("random_velocity")) {
+      const Node rv = g["random_velocity"];
+      rv.object({"amplitude", "seed"});
+      amplitude = rv["amplitude"].non_negative();
+      seed = static_cast<std::uint64_t>(rv.has("seed") ? rv["seed"].integer(0) : 0);
+    }
+    std::vector<Vec3> basis;
+    Vec3 cell;
+    if (packing == "sc") { cell = {s, s, s}; basis = {{0, 0, 0}}; }
+    else if (packing == "bcc") { const double a = 2 * s / std::sqrt(3.0); cell = {a, a, a}; basis = {{0, 0, 0}, {.5, .5, .5}}; }
+    else if (packing == "fcc") {
+      const double a = s * std::sqrt(2.0);
+      cell = {a, a, a};
+      basis = {{0, 0, 0}, {.5, .5, 0}, {.5, 0, .5}, {0, .5, .5}};
+    } else {
+      cell = {s, s * std::sqrt(3.0), s * std::sqrt(8.0 / 3.0)};
+      basis = {{0, 0, 0}, {.5, .5, 0}, {.5, 1.0 / 6, .5}, {0, 2.0 / 3, .5}};
+    }
+    const double total = static_cast<double>(counts[0]) * counts[1] * counts[2] * basis.size();
+    if (total > 5e7) cn.fail("would generate " + fmt(total) + " particles (limit 5e7)");
+    std::mt19937_64 rng(seed);
+    auto uniform = [&rng] { return static_cast<double>(rng() >> 11) * 0x1.0p-53; };  // [0, 1), portable
+    std::size_t made = 0;
+    for (long kz = 0; kz < counts[2]; ++kz)
+      for (long ky = 0; ky < counts[1]; ++ky)
+        for (long kx = 0; kx < counts[0]; ++kx)
+          for (const Vec3& b : basis) {
+            Particle p = proto;
+            p.position = origin + Vec3{(kx + b.x) * cell.x, (ky + b.y) * cell.y, (kz + b.z) * cell.z};
+            if (amplitude > 0)
+              for (int c = 0; c < 3; ++c) p.velocity[c] += amplitude * (2 * uniform() - 1);
+            add_particle(p, g.path() + " (generated particle " + std::to_string(made++) + ")");
+          }
+  }
+
+  void walls(const Node& root) {
+    if (!root.has("walls")) return;
+    const Node list = root["walls"];
+    const std::size_t n = list.array();
+    for (std::size_t k = 0; k < n; ++k) {
+      const Node w = list.at(k);
+      w.object({"type", "point", "normal", "material"});
+      w["type"].one_of({"plane"});
+      PlaneWall pw;
+      pw.point = w["point"].vec3();
+      const Vec3 nrm = w["normal"].vec3();
+      const double l = norm(nrm);
+      if (!(l > 0)) w["normal"].fail("must be a non-zero vector");
+      pw.normal = nrm * (1.0 / l);
+      pw.material = w.has("material") ? material_ref(w["material"], true) : kRigidMaterial;
+      scene.walls.push_back(pw);
+    }
+  }
+
+  void neighbor(const Node& root) {
+    if (!root.has("neighbor")) return;
+    const Node nb = root["neighbor"];
+    nb.object({"skin"});
+    if (nb.has("skin")) scene.simulator.neighbor_skin = nb["skin"].positive();
+  }
+
+  void simulator(const Node& root, const std::string& integrator_override) {
+    const Node s = root["simulator"];
+    s.object({"simulation_step", "saving_step", "end_time", "external_acceleration", "simulation_domain",
+              "save_collisions", "integrator", "instability"});
+    SimulatorSettings& st = scene.simulator;
+    const Node step = s["simulation_step"];
+    if (step.raw().is_object()) {
+      step.object({"fraction_of_recommended"});
+      st.step_fraction_of_recommended = step["fraction_of_recommended"].positive();
+    } else if (step.raw().is_number()) {
+      st.simulation_step = step.positive();
+    } else {
+      step.fail("must be a number (seconds) or {\"fraction_of_recommended\": f}");
+    }
+    st.saving_step = s["saving_step"].positive();
+    st.end_time = s["end_time"].positive();
+    st.external_acceleration = s.vec3_or("external_acceleration", {});
+    if (s.has("simulation_domain")) {
+      const Node d = s["simulation_domain"];
+      d.object({"min", "max"});
+      Domain dom{d["min"].vec3(), d["max"].vec3()};
+      for (int a = 0; a < 3; ++a)
+        if (!(dom.min[a] < dom.max[a])) d["max"].fail("must exceed simulation_domain.min on every axis");
+      st.domain = dom;
+    }
+    if (s.has("save_collisions") && s["save_collisions"].boolean())
+      s["save_collisions"].fail("collision saving is not implemented in this version of arkdem");
+    if (s.has("integrator")) {
+      const std::string name = s["integrator"].one_of({"verlet", "leapfrog"});
+      st.integrator = *integrator_from_string(name);
+    }
+    if (!integrator_override.empty()) {
+      auto k = integrator_from_string(integrator_override);
+      if (!k) throw SceneError("--integrator: '" + integrator_override + "' is not one of 'verlet', 'leapfrog'");
+      st.integrator = *k;
+    }
+    if (s.has("instability")) {
+      const Node in = s["instability"];
+      in.object({"max_overlap_fraction", "energy_growth"});
+      if (in.has("max_overlap_fraction")) {
+        const double f = in["max_overlap_fraction"].positive();
+        if (f > 1) in["max_overlap_fraction"].fail("must be in (0, 1], got " + fmt(f));
+        st.instability.max_overlap_fraction = f;
+      }
+      if (in.has("energy_growth")) st.instability.energy_growth = in["energy_growth"].positive();
+    }
+  }
+
+  // Every material pair that can meet needs an interaction: particle materials among themselves and with walls.
+  void check_pairs(const Node& root) {
+    std::map<int, std::size_t> used, second;  // material -> first (and second) particle using it
+    for (std::size_t i = 0; i < scene.particles.size(); ++i)
+      if (!used.emplace(scene.particles[i].material, i).second) second.emplace(scene.particles[i].material, i);
+    auto has = [&](int a, int b) {
+      for (const auto& in : scene.interactions)
+        if ((in.material_a == a && in.material_b == b) || (in.material_a == b && in.material_b == a)) return true;
+      return false;
+    };
+    const Node list = root["interactions"];
+    for (auto [a, ia] : used)
+      for (auto [b, ib] : used)
+        if (a <= b && (a != b || second.count(a)) && !has(a, b))
+          list.fail("no interaction for materials ('" + scene.material_name(a) + "', '" + scene.material_name(b) +
+                    "'), which can meet (" + particle_path[ia] + " and " +
+                    particle_path[a == b ? second[a] : ib] + ")");
+    for (std::size_t w = 0; w < scene.walls.size(); ++w)
+      for (auto [a, ia] : used)
+        if (!has(a, scene.walls[w].material))
+          list.fail("no interaction for materials ('" + scene.material_name(a) + "', '" +
+                    scene.material_name(scene.walls[w].material) + "'), which can meet (" + particle_path[ia] +
+                    " and walls[" + std::to_string(w) + "])");
+  }
+
+  void finish(const Node& root) {
+    if (scene.particles.empty()) root.fail("the scene has no particles (give 'particles' or 'generators')");
+    SimulatorSettings& st = scene.simulator;
+    if (st.domain)
+      for (std::size_t i = 0; i < scene.particles.size(); ++i)
+        if (!st.domain->contains(scene.particles[i].position))
+          throw SceneError(origin + ": " + particle_path[i] +
+                           ": position lies outside simulator.simulation_domain at t = 0");
+    check_pairs(root);
+    if (st.step_fraction_of_recommended)
+      st.simulation_step = *st.step_fraction_of_recommended * recommend_timestep(scene).recommended;
+    if (st.saving_step < st.simulation_step * (1 - 1e-12))
+      root["simulator"]["saving_step"].fail("must be >= the simulation step (" + fmt(st.simulation_step) + " s), got " +
+                                            fmt(st.saving_step));
+  }
+};
+
+std::string line_column(const std::string& text, std::size_t byte) {
+  std::size_t line = 1, col = 1;
+  for (std::size_t k = 0; k < byte && k < text.size(); ++k) {
+    if (text[k] == '\n') { ++line; col = 1; } else ++col;
+  }
+  return "line " + std::to_string(line) + ", column " + std::to_string(col);
+}
+
+}  // namespace
+
+Scene parse_scene(const std::string& json_text, const std::string& origin, const std::string& integrator_override) {
+  json j;
+  try {
+    j = json::parse(json_text);
+  } catch (const json::parse_error& e) {
+    std::string what = e.what();
+    if (auto p = what.find("parse error"); p != std::string::npos) what = what.substr(p);
+    throw SceneError(origin + ": " + line_column(json_text, e.byte == 0 ? 0 : e.byte - 1) + ": malformed JSON (" +
+                     what + ")");
+  }
+  Parser p{origin, {}, {}, {}};
+  const Node root(j, "", origin);
+  root.object({"materials", "interactions", "particles", "generators", "walls", "neighbor", "simulator"});
+  p.materials(root);
+  p.interactions(root);
+  p.particles(root);
+  p.generators(root);
+  p.walls(root);
+  p.neighbor(root);
+  p.simulator(root, integrator_override);
+  p.finish(root);
+  if (!integrator_override.empty()) j["simulator"]["integrator"] = integrator_override;
+  p.scene.source_json = j.dump(2);
+  return std::move(p.scene);
+}
+
+Scene load_scene_file(const std::string& path, const std::string& integrator_override) {
+  std::ifstream in(path, std::ios::binary);
+  if (!in) throw SceneError(path + ": cannot open the scene file");
+  std::stringstream ss;
+  ss << in.rdbuf();
+  return parse_scene(ss.str(), path, integrator_override);
+}
+
+}  // namespace arkdem

@@ -1,0 +1,23 @@
+find_package(GTest REQUIRED)
+include(GoogleTest)
+
+add_executable(arkdem_tests
+  unit/test_scene_json.cpp
+  unit/test_contact_laws.cpp
+  unit/test_neighbor.cpp
+  unit/test_timestep.cpp
+  unit/test_results.cpp
+  verification/test_free_fall.cpp
+  verification/test_impacts.cpp
+  verification/test_energy.cpp
+  verification/test_threads.cpp
+)
+target_include_directories(arkdem_tests PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})
+target_link_libraries(arkdem_tests PRIVATE arkdem::arkdem GTest::gtest_main hdf5::hdf5)
+gtest_discover_tests(arkdem_tests DISCOVERY_TIMEOUT 60 PROPERTIES TIMEOUT 300)
+
+add_executable(arkdem_cli_tests cli/test_bad_input.cpp)
+target_link_libraries(arkdem_cli_tests PRIVATE GTest::gtest_main)
+target_compile_definitions(arkdem_cli_tests PRIVATE ARKDEM_EXE="$<TARGET_FILE:arkdem>")
+add_dependencies(arkdem_cli_tests arkdem)
+gtest_discover_tests(arkdem_cli_tests DISCOVERY_TIMEOUT 60 PROPERTIES TIMEOUT 300)
