@@ -55,7 +55,8 @@ DemSystem::DemSystem(const Scene& scene) : scene_(scene), table_(build_pair_tabl
   dissipated_.assign(n, 0.0);
   out_.force.assign(n, Vec3{});
   if (rotation_) out_.torque.assign(n, Vec3{});
-  out_.dissipation_rate.assign(n, 0.0);
+  out_.damping_force.assign(n, Vec3{});
+  if (rotation_) out_.damping_torque.assign(n, Vec3{});
   out_.slip.assign(n, 0.0);
   update_neighbors(true);
   compute_forces(0.0);
@@ -99,10 +100,13 @@ void DemSystem::update_neighbors(bool force_rebuild) {
   }
   const std::size_t np = pairs_.size(), nw = wall_pairs_.size();
   out_.pair_force.resize(np); out_.pair_history.resize(np); out_.pair_energy.resize(np);
-  out_.pair_dissipation.resize(np); out_.pair_slip.resize(np);
+  out_.pair_damping.resize(np); out_.pair_slip.resize(np);
   out_.wall_force.resize(nw); out_.wall_history.resize(nw); out_.wall_energy.resize(nw);
-  out_.wall_dissipation.resize(nw); out_.wall_slip.resize(nw);
-  if (rotation_) { out_.pair_torque_i.resize(np); out_.pair_torque_j.resize(np); out_.wall_torque.resize(nw); }
+  out_.wall_damping.resize(nw); out_.wall_slip.resize(nw);
+  if (rotation_) {
+    out_.pair_torque_i.resize(np); out_.pair_torque_j.resize(np); out_.wall_torque.resize(nw);
+    out_.pair_damping_torque_i.resize(np); out_.pair_damping_torque_j.resize(np); out_.wall_damping_torque.resize(nw);
+  }
 }
 
 template <class Law, bool Rot>
@@ -124,8 +128,11 @@ void DemSystem::pair_loop(double h) {
       const double dist2 = norm2(d);
       if (!act[i] || !act[j] || dist2 >= rsum * rsum) {
         out_.pair_force[p] = {}; out_.pair_history[p] = {}; out_.pair_energy[p] = 0;
-        out_.pair_dissipation[p] = 0; out_.pair_slip[p] = 0;
-        if constexpr (Rot) { out_.pair_torque_i[p] = {}; out_.pair_torque_j[p] = {}; }
+        out_.pair_damping[p] = {}; out_.pair_slip[p] = 0;
+        if constexpr (Rot) {
+          out_.pair_torque_i[p] = {}; out_.pair_torque_j[p] = {};
+          out_.pair_damping_torque_i[p] = {}; out_.pair_damping_torque_j[p] = {};
+        }
         continue;
       }
       ++my_touching;
@@ -149,9 +156,12 @@ void DemSystem::pair_loop(double h) {
       out_.pair_force[p] = r.force;
       out_.pair_history[p] = r.history;
       out_.pair_energy[p] = r.energy;
-      out_.pair_dissipation[p] = r.dissipation_power;
+      out_.pair_damping[p] = r.damping_force;
       out_.pair_slip[p] = r.slip_loss;
-      if constexpr (Rot) { out_.pair_torque_i[p] = r.torque_i; out_.pair_torque_j[p] = r.torque_j; }
+      if constexpr (Rot) {
+        out_.pair_torque_i[p] = r.torque_i; out_.pair_torque_j[p] = r.torque_j;
+        out_.pair_damping_torque_i[p] = r.damping_torque_i; out_.pair_damping_torque_j[p] = r.damping_torque_j;
+      }
       const double ratio = g.overlap / std::min(rad[i], rad[j]);
       if (ratio > mine.ratio) mine.take(ratio, rad[i] <= rad[j] ? i : j);
     }
@@ -184,8 +194,8 @@ void DemSystem::wall_loop(double h) {
       const double dist = dot(x[i] - wall.point, wall.normal);
       if (!act[i] || dist >= rad[i]) {
         out_.wall_force[q] = {}; out_.wall_history[q] = {}; out_.wall_energy[q] = 0;
-        out_.wall_dissipation[q] = 0; out_.wall_slip[q] = 0;
-        if constexpr (Rot) out_.wall_torque[q] = {};
+        out_.wall_damping[q] = {}; out_.wall_slip[q] = 0;
+        if constexpr (Rot) { out_.wall_torque[q] = {}; out_.wall_damping_torque[q] = {}; }
         continue;
       }
       ++my_touching;
@@ -207,9 +217,9 @@ void DemSystem::wall_loop(double h) {
       out_.wall_force[q] = r.force;
       out_.wall_history[q] = r.history;
       out_.wall_energy[q] = r.energy;
-      out_.wall_dissipation[q] = r.dissipation_power;
+      out_.wall_damping[q] = r.damping_force;
       out_.wall_slip[q] = r.slip_loss;
-      if constexpr (Rot) out_.wall_torque[q] = r.torque_i;
+      if constexpr (Rot) { out_.wall_torque[q] = r.torque_i; out_.wall_damping_torque[q] = r.damping_torque_i; }
       const double ratio = g.overlap / rad[i];
       if (ratio > mine.ratio) mine.take(ratio, i);
     }
@@ -227,35 +237,36 @@ void DemSystem::wall_loop(double h) {
 void DemSystem::reduce() {
   const std::size_t n = state_.size();
   const Vec3 g = scene_.simulator.external_acceleration;
+  const bool rot = rotation_;
 #pragma omp parallel for schedule(static)
   for (std::size_t k = 0; k < n; ++k) {
-    Vec3 f{}, m{};
-    double rate = 0, slip = 0;
+    Vec3 f{}, m{}, fd{}, md{};
+    double slip = 0;
     if (state_.active[k]) {
       f = props_.mass[k] * g;
       for (std::uint32_t p = first_offsets_[k]; p < first_offsets_[k + 1]; ++p) {
         f += out_.pair_force[p];
-        if (rotation_) m += out_.pair_torque_i[p];
-        rate += 0.5 * out_.pair_dissipation[p];
+        fd += out_.pair_damping[p];
+        if (rot) { m += out_.pair_torque_i[p]; md += out_.pair_damping_torque_i[p]; }
         slip += 0.5 * out_.pair_slip[p];
       }
       for (std::uint32_t s = second_offsets_[k]; s < second_offsets_[k + 1]; ++s) {
         const std::uint32_t p = second_index_[s];
         f -= out_.pair_force[p];
-        if (rotation_) m += out_.pair_torque_j[p];
-        rate += 0.5 * out_.pair_dissipation[p];
+        fd -= out_.pair_damping[p];
+        if (rot) { m += out_.pair_torque_j[p]; md += out_.pair_damping_torque_j[p]; }
         slip += 0.5 * out_.pair_slip[p];
       }
       for (std::uint32_t q = wall_offsets_[k]; q < wall_offsets_[k + 1]; ++q) {
         f += out_.wall_force[q];
-        if (rotation_) m += out_.wall_torque[q];
-        rate += out_.wall_dissipation[q];
+        fd += out_.wall_damping[q];
+        if (rot) { m += out_.wall_torque[q]; md += out_.wall_damping_torque[q]; }
         slip += out_.wall_slip[q];
       }
     }
     out_.force[k] = f;
-    if (rotation_) out_.torque[k] = m;
-    out_.dissipation_rate[k] = rate;
+    out_.damping_force[k] = fd;
+    if (rot) { out_.torque[k] = m; out_.damping_torque[k] = md; }
     out_.slip[k] = slip;
   }
 }

@@ -24,13 +24,15 @@ struct Energies {
 };
 
 struct ForceOutput {
-  std::vector<Vec3> force, torque;              // per particle (torque empty without rotation)
-  std::vector<double> dissipation_rate, slip;   // per particle: W, and J lost to Coulomb slip this evaluation
+  std::vector<Vec3> force, torque;                  // per particle (torque empty without rotation)
+  std::vector<Vec3> damping_force, damping_torque;  // their dissipative (viscous, rolling) parts
+  std::vector<double> slip;                         // per particle: J lost to Coulomb slip in this evaluation
   // per candidate pair / wall pair
   std::vector<Vec3> pair_force, pair_torque_i, pair_torque_j, pair_history;
-  std::vector<double> pair_energy, pair_dissipation, pair_slip;
-  std::vector<Vec3> wall_force, wall_torque, wall_history;
-  std::vector<double> wall_energy, wall_dissipation, wall_slip;
+  std::vector<Vec3> pair_damping, pair_damping_torque_i, pair_damping_torque_j;
+  std::vector<double> pair_energy, pair_slip;
+  std::vector<Vec3> wall_force, wall_torque, wall_history, wall_damping, wall_damping_torque;
+  std::vector<double> wall_energy, wall_slip;
   double max_overlap_ratio = 0;  // max overlap / smaller radius
   std::int64_t max_overlap_particle = -1;
   std::size_t touching = 0;      // contacts with positive overlap (particle and wall)
@@ -65,8 +67,9 @@ class DemSystem {
 
   Energies energies() const;
   double initial_energy() const { return initial_energy_; }
-  // Adds the dissipation of the last force evaluation over `dt` to the per-particle accounts.
-  void accumulate_dissipation(std::size_t k, double dt) { dissipated_[k] += dt * out_.dissipation_rate[k] + out_.slip[k]; }
+  // Per-particle dissipated energy. Integrators add the work of the dissipative forces over each kick
+  // (exactly the kinetic energy those forces removed) and the slip losses of each force evaluation.
+  std::vector<double>& dissipated() { return dissipated_; }
 
  private:
   template <class Law, bool Rot> void pair_loop(double h);

@@ -7,33 +7,42 @@
 namespace arkdem {
 
 namespace {
-// v += c F/m and w += c M/I for active particles; optionally drift x += dt v afterwards.
+// v += c F/m and w += c M/I for active particles, then optionally drift x += dt v. The work of the dissipative
+// forces over the kick, c F_d . (v_old + v_new) / 2, is exactly the kinetic energy they removed; it is booked
+// as dissipated energy, so the energy balance of a run closes up to the integrator's own error.
 void kick(DemSystem& sys, double c, double drift) {
   State& s = sys.state();
   const ParticleProps& p = sys.props();
   const ForceOutput& f = sys.forces();
+  std::vector<double>& diss = sys.dissipated();
   const std::size_t n = s.size();
   const bool rot = s.has_rotation();
 #pragma omp parallel for schedule(static)
   for (std::size_t i = 0; i < n; ++i) {
     if (!s.active[i]) continue;
+    const Vec3 v_old = s.v[i];
     s.v[i] += (c * p.inv_mass[i]) * f.force[i];
-    if (rot) s.w[i] += (c * p.inv_inertia[i]) * f.torque[i];
+    double work = dot(f.damping_force[i], v_old + s.v[i]);
+    if (rot) {
+      const Vec3 w_old = s.w[i];
+      s.w[i] += (c * p.inv_inertia[i]) * f.torque[i];
+      work += dot(f.damping_torque[i], w_old + s.w[i]);
+    }
+    diss[i] -= 0.5 * c * work;
     if (drift != 0) s.x[i] += drift * s.v[i];
   }
 }
-void account_dissipation(DemSystem& sys, double dt) {
-  const std::size_t n = sys.state().size();
-#pragma omp parallel for schedule(static)
-  for (std::size_t i = 0; i < n; ++i) sys.accumulate_dissipation(i, dt);
-}
-// Positions changed: domain, neighbour lists, then forces with the history advanced over dt.
+// Positions changed: domain, neighbour lists, then forces with the history advanced over dt; slip losses booked.
 void new_forces(DemSystem& sys, double dt) {
   sys.apply_domain();
   sys.update_neighbors();
   sys.compute_forces(dt);
   sys.commit_history();
-  account_dissipation(sys, dt);
+  std::vector<double>& diss = sys.dissipated();
+  const std::vector<double>& slip = sys.forces().slip;
+  const std::size_t n = diss.size();
+#pragma omp parallel for schedule(static)
+  for (std::size_t i = 0; i < n; ++i) diss[i] += slip[i];
 }
 }  // namespace
 

@@ -17,7 +17,9 @@ struct ContactResult {
   Vec3 history;     // new tangential history
   double f_normal;  // total normal force (elastic + damping)
   double energy;    // elastic (normal + tangential spring)
-  double dissipation_power;  // damping + rolling, W
+  Vec3 damping_force;        // dissipative part of `force` (viscous), on i
+  Vec3 damping_torque_i, damping_torque_j;  // dissipative torques (tangential damping, rolling resistance)
+  double dissipation_power;  // damping + rolling at the current velocities, W
   double slip_loss;          // J, this evaluation
 };
 
@@ -30,6 +32,7 @@ inline ContactResult evaluate_contact(const PairParams& p, const ContactGeometry
   r.force = r.f_normal * g.n;
   r.energy = nr.energy;
   r.dissipation_power = -f_damp * g.v_n;
+  r.damping_force = f_damp * g.n;
   if constexpr (Rotation) {
     if (p.tangential()) {
       const TangentialResult t = tangential_force(g, xi_old, h, nr.k_t, p.gamma, p.mu_s, r.f_normal);
@@ -38,13 +41,18 @@ inline ContactResult evaluate_contact(const PairParams& p, const ContactGeometry
       r.energy += t.energy;
       r.slip_loss = t.slip_loss;
       r.dissipation_power += t.damping_power;
+      r.damping_force += t.damping_force;
       r.torque_i = cross(g.arm_i, t.force);
       r.torque_j = cross(g.arm_j, -t.force);
+      r.damping_torque_i = cross(g.arm_i, t.damping_force);
+      r.damping_torque_j = cross(g.arm_j, -t.damping_force);
     }
     if (p.mu_r > 0) {
       const Vec3 m = rolling_torque(g, p.mu_r, r.f_normal);
       r.torque_i += m;
       r.torque_j -= m;
+      r.damping_torque_i += m;
+      r.damping_torque_j -= m;
       r.dissipation_power += -dot(m, g.w_rel);
     }
   }

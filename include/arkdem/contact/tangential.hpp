@@ -2,9 +2,9 @@
 // Coulomb limit. The kernel is pure: it reads the committed history xi and returns the new history; it never
 // writes in place, so an RK stage can evaluate it without disturbing the committed state.
 //   xi' = rotate(xi onto the current tangent plane, |xi| kept) + v_t h     (h = increment time; 0 for an RK stage)
-//   F_t = -k_t xi' - gamma sqrt(m* k_t) v_t;   if |F_t| > mu F_n (sliding): F_t scaled to mu F_n, xi' = -F_t / k_t
-// (the spring carries the whole Coulomb force while sliding; LAMMPS keeps the damping part out of the spring
-// instead, which can store more energy than the limit allows and so creates energy at the transition).
+//   F_t = -k_t xi' - gamma sqrt(m* k_t) v_t;   if |F_t| > mu F_n (sliding): F_t scaled to mu F_n and the spring
+//   shortened to at most the limit, |k_t xi'| <= mu F_n. (LAMMPS sets xi' = -(F_t - F_damp)/k_t instead, which can
+//   store more energy than the limit allows and so creates energy at the onset of sliding.)
 #pragma once
 #include <cmath>
 
@@ -19,6 +19,7 @@ struct TangentialResult {
   double energy;       // 1/2 k_t |xi'|^2
   double slip_loss;    // energy removed by the Coulomb limit in this evaluation
   double damping_power;  // -F_damp . v_t >= 0
+  Vec3 damping_force;    // the viscous part of `force` (what it holds beyond the spring)
 };
 
 inline TangentialResult tangential_force(const ContactGeometry& g, const Vec3& xi_old, double h, double k_t,
@@ -34,23 +35,26 @@ inline TangentialResult tangential_force(const ContactGeometry& g, const Vec3& x
   Vec3 f = -k_t * xi + f_damp;
   const double limit = mu * (f_normal > 0 ? f_normal : 0.0);
   const double fmag = norm(f);
-  bool sliding = false;
+  Vec3 f_visc = f_damp;
   if (fmag > limit) {
-    // Gross sliding: the force is the Coulomb force and the spring carries all of it (no damping while
-    // sliding), so the stored energy stays 1/2 limit^2 / k_t and no energy is created by the cap.
-    sliding = true;
+    // Gross sliding: the total force is the Coulomb force. The spring keeps its trial extension unless that
+    // alone exceeds the limit, then it is shortened to the limit; whatever the force holds beyond the spring
+    // is viscous. So the spring never stores more than 1/2 limit^2 / k_t, nor more than the relative
+    // displacement put into it, and the cap cannot create energy.
     f *= (fmag > 0 ? limit / fmag : 0.0);
-    xi = k_t > 0 ? (-1.0 / k_t) * f : Vec3{};
+    const double spring = k_t * std::sqrt(norm2(xi));
+    if (spring > limit) xi *= limit / spring;
+    f_visc = f + k_t * xi;
   }
   r.force = f;
   r.history = xi;
   r.energy = 0.5 * k_t * norm2(xi);
   // Energy lost to slip, consistent with the trapezoidal work that a kick-drift-kick step does with the old and
-  // the new spring force: W = 1/2 k (xi_rot + xi') . dx, minus the change of stored energy. Zero while sticking;
-  // F dx while sliding at the limit; the stored energy released when the limit drops.
-  const double loss = 0.5 * k_t * dot(xi_rot + xi, dx) - (r.energy - 0.5 * k_t * norm2(xi_rot));
-  r.slip_loss = loss > 0 ? loss : 0.0;
-  r.damping_power = sliding ? 0.0 : -dot(f_damp, g.v_t);
+  // the new spring force, W = 1/2 k (xi_rot + xi') . dx, minus the change of stored energy: zero while sticking,
+  // F dx while sliding at the limit, and the stored energy released when the limit drops.
+  r.slip_loss = 0.5 * k_t * dot(xi_rot + xi, dx) - (r.energy - 0.5 * k_t * norm2(xi_rot));
+  r.damping_force = f_visc;
+  r.damping_power = -dot(f_visc, g.v_t);
   return r;
 }
 
