@@ -206,7 +206,8 @@ struct Parser {
       Interaction it;
       const std::string model = in["model"].one_of({"hertz_mindlin", "linear"});
       it.model = model == "linear" ? ContactModel::Linear : ContactModel::HertzMindlin;
-      std::vector<std::string> keys{"materials", "model", "restitution", "sliding_friction", "rolling_friction", "damping"};
+      std::vector<std::string> keys{"materials", "model", "restitution", "sliding_friction", "rolling_friction", "damping",
+                                    "tensile_cutoff"};
       if (it.model == ContactModel::Linear) { keys.push_back("normal_stiffness"); keys.push_back("tangential_stiffness"); }
       in.object(keys);
       const Node mats = in["materials"];
@@ -227,6 +228,7 @@ struct Parser {
       if (in.has("damping"))
         it.damping = in["damping"].one_of({"calibrated", "musen"}) == "musen" ? DampingModel::Musen
                                                                              : DampingModel::Calibrated;
+      if (in.has("tensile_cutoff")) it.tensile_cutoff = in["tensile_cutoff"].boolean();
       if (it.model == ContactModel::Linear) {
         it.normal_stiffness = in["normal_stiffness"].positive();
         it.tangential_stiffness = in.non_negative_or("tangential_stiffness", 0.0);

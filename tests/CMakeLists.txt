@@ -13,6 +13,7 @@ add_executable(arkdem_tests
   verification/test_threads.cpp
 )
 target_include_directories(arkdem_tests PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})
+target_compile_definitions(arkdem_tests PRIVATE ARKDEM_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
 target_link_libraries(arkdem_tests PRIVATE arkdem::arkdem GTest::gtest_main hdf5::hdf5)
 gtest_discover_tests(arkdem_tests DISCOVERY_TIMEOUT 60 PROPERTIES TIMEOUT 300)
 

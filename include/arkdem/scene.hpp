@@ -31,6 +31,7 @@ struct Interaction {
   double rolling_friction = 0.0;
   double normal_stiffness = 0.0;      // N/m, linear model only
   double tangential_stiffness = 0.0;  // N/m, linear model only
+  bool tensile_cutoff = false;        // total normal force clipped at 0 (the damping never pulls)
 };
 
 struct Particle {

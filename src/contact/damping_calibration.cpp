@@ -3,6 +3,7 @@
 #include <mutex>
 #include <numbers>
 #include <stdexcept>
+#include <tuple>
 
 #include "arkdem/contact/damping.hpp"
 
@@ -22,21 +23,21 @@ double musen_gamma_for_restitution(double e) {
   return -2.0 * std::sqrt(5.0 / 6.0) * beta;
 }
 
-// Dimensionless Hertz impact with damping F_d = -gamma sqrt(m* K_n) v_n, K_n = 3/2 k d^{1/2}:
-// with d = L s, t = T tau, L^{5/2} = m v0^2 / k, T = L / v0 the impact becomes
-//   s'' = -s^{3/2} - gamma sqrt(3/2) s^{1/4} s',  s(0) = 0, s'(0) = 1,
-// independent of m*, R*, E* and v0; the restitution is -s'(tau_end) at the first return to s = 0.
-// Integrated with classic RK4 at d tau = 1e-4 (the elastic contact lasts 3.2 units); the return is located by
-// linear interpolation, accurate to ~1e-7 in e (checked against e = 1 at gamma = 0 in the tests).
-double hertz_restitution_for_gamma(double gamma) {
-  const double c = gamma * std::sqrt(1.5);
-  auto acc = [c](double s, double u) {
+// Integrated with classic RK4 at d tau = 1e-4 (an elastic contact lasts 3.2 units for Hertz, pi for linear); the
+// return to s = 0 is located by linear interpolation, accurate to ~1e-7 in e (checked at gamma = 0 in the tests).
+// Scalings: Hertz d = L s, t = (L / v0) tau with L^{5/2} = m* v0^2 / k, k = 4/3 E* sqrt(R*); linear d = (v0 / w0) s,
+// t = tau / w0. Neither depends on speed or material, so one solve per (model, e, cut-off) serves every contact.
+double restitution_for_gamma(ContactModel model, double gamma, bool cutoff) {
+  const bool hertz = model == ContactModel::HertzMindlin;
+  const double c = hertz ? gamma * std::sqrt(1.5) : gamma;
+  auto acc = [c, hertz, cutoff](double s, double u) {
     const double sp = s > 0 ? s : 0.0;
-    return -sp * std::sqrt(sp) - c * std::sqrt(std::sqrt(sp)) * u;
+    const double f = hertz ? sp * std::sqrt(sp) + c * std::sqrt(std::sqrt(sp)) * u : sp + c * u;
+    return -(cutoff && f < 0 ? 0.0 : f);
   };
   const double h = 1e-4;
   double s = 0, u = 1;
-  for (int it = 0; it < 10000000; ++it) {
+  for (int it = 0; it < 2000000; ++it) {
     const double k1s = u, k1u = acc(s, u);
     const double k2s = u + 0.5 * h * k1u, k2u = acc(s + 0.5 * h * k1s, u + 0.5 * h * k1u);
     const double k3s = u + 0.5 * h * k2u, k3u = acc(s + 0.5 * h * k2s, u + 0.5 * h * k2u);
@@ -47,32 +48,33 @@ double hertz_restitution_for_gamma(double gamma) {
       const double f = s / (s - s1);
       return -(u + f * (u1 - u));
     }
-    if (u1 >= 0 && u1 < 1e-12 && s1 > 0 && it > 10) return 0.0;  // stopped inside: no rebound
     s = s1;
     u = u1;
   }
-  return 0.0;
+  return 0.0;  // never came back within 200 time units: fully damped
 }
 
-double hertz_gamma_for_restitution(double e) {
+double gamma_for_restitution(ContactModel model, double e, bool cutoff) {
   if (!(e > 0 && e <= 1)) throw std::invalid_argument("restitution must be in (0, 1]");
   if (e == 1.0) return 0.0;
+  if (model == ContactModel::Linear && !cutoff) return linear_gamma_for_restitution(e);
   static std::mutex mu;
-  static std::map<double, double> cache;
+  static std::map<std::tuple<int, double, bool>, double> cache;
+  const auto key = std::make_tuple(static_cast<int>(model), e, cutoff);
   {
     std::lock_guard<std::mutex> lock(mu);
-    if (auto it = cache.find(e); it != cache.end()) return it->second;
+    if (auto it = cache.find(key); it != cache.end()) return it->second;
   }
   // e(gamma) decreases monotonically; bracket then bisect to 1e-10 relative.
   double lo = 0, hi = 0.5;
-  while (hertz_restitution_for_gamma(hi) > e) hi *= 2;
+  while (restitution_for_gamma(model, hi, cutoff) > e) hi *= 2;
   while (hi - lo > 1e-10 * hi) {
     const double mid = 0.5 * (lo + hi);
-    if (hertz_restitution_for_gamma(mid) > e) lo = mid; else hi = mid;
+    if (restitution_for_gamma(model, mid, cutoff) > e) lo = mid; else hi = mid;
   }
   const double g = 0.5 * (lo + hi);
   std::lock_guard<std::mutex> lock(mu);
-  cache[e] = g;
+  cache[key] = g;
   return g;
 }
 

@@ -35,10 +35,9 @@ PairTable build_pair_table(const Scene& scene) {
     p.restitution = in.restitution;
     if (in.damping == DampingModel::Musen)
       p.gamma = musen_gamma_for_restitution(in.restitution);
-    else if (in.model == ContactModel::Linear)
-      p.gamma = linear_gamma_for_restitution(in.restitution);
     else
-      p.gamma = hertz_gamma_for_restitution(in.restitution);
+      p.gamma = gamma_for_restitution(in.model, in.restitution, in.tensile_cutoff);
+    p.tensile_cutoff = in.tensile_cutoff;
     const int k = static_cast<int>(t.params.size());
     t.params.push_back(p);
     t.index[t.slot(in.material_a) * m + t.slot(in.material_b)] = k;

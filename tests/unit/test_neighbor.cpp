@@ -1,1 +1,66 @@
+// The cell-grid candidate list equals the O(N^2) brute-force list.
 #include <gtest/gtest.h>
+
+#include <random>
+
+#include "arkdem/neighbor/cell_grid.hpp"
+
+using namespace arkdem;
+
+namespace {
+void random_set(std::size_t n, double rmin, double rmax, double box, unsigned seed, std::vector<Vec3>& x,
+                std::vector<double>& r, std::vector<std::uint8_t>& active) {
+  std::mt19937_64 rng(seed);
+  std::uniform_real_distribution<double> u(0, 1);
+  x.resize(n); r.resize(n); active.resize(n);
+  for (std::size_t i = 0; i < n; ++i) {
+    x[i] = {box * u(rng), box * u(rng), box * u(rng)};
+    r[i] = rmin * std::pow(rmax / rmin, u(rng));  // log-uniform: many small, a few large
+    active[i] = u(rng) < 0.95;
+  }
+}
+}  // namespace
+
+TEST(Neighbor, CellGridEqualsBruteForcePolydisperse) {
+  for (unsigned seed : {1u, 2u, 3u}) {
+    std::vector<Vec3> x; std::vector<double> r; std::vector<std::uint8_t> a;
+    random_set(3000, 1e-4, 1e-3, 0.02, seed, x, r, a);  // radius ratio 10
+    PairList fast, slow;
+    build_pairs_cell_grid(x, r, a, 5e-5, fast);
+    build_pairs_brute_force(x, r, a, 5e-5, slow);
+    ASSERT_GT(slow.size(), 1000u);
+    EXPECT_EQ(fast.first, slow.first);
+    EXPECT_EQ(fast.second, slow.second);
+  }
+}
+
+TEST(Neighbor, SparseCloudAndTwoParticles) {
+  // A far-away particle must not blow up the grid, and pairs across it are still found.
+  std::vector<Vec3> x{{0, 0, 0}, {1.9e-3, 0, 0}, {1e3, 1e3, 1e3}, {1e3 + 1e-3, 1e3, 1e3}};
+  std::vector<double> r{1e-3, 1e-3, 1e-3, 1e-3};
+  std::vector<std::uint8_t> a{1, 1, 1, 1};
+  PairList fast, slow;
+  build_pairs_cell_grid(x, r, a, 1e-4, fast);
+  build_pairs_brute_force(x, r, a, 1e-4, slow);
+  EXPECT_EQ(fast.first, slow.first);
+  EXPECT_EQ(fast.second, slow.second);
+  EXPECT_EQ(fast.size(), 2u);
+}
+
+TEST(Neighbor, WallCandidatesAndHistoryTransfer) {
+  std::vector<Vec3> x{{0, 0, 0.5e-3}, {0, 0, 5e-3}};
+  std::vector<double> r{1e-3, 1e-3};
+  std::vector<std::uint8_t> a{1, 1};
+  std::vector<PlaneWall> walls{{{0, 0, 0}, {0, 0, 1}, kRigidMaterial}};
+  PairList w;
+  build_wall_pairs(x, r, a, walls, 1e-4, w);
+  ASSERT_EQ(w.size(), 1u);
+  EXPECT_EQ(w.first[0], 0u);
+  // History follows the pair (0, 2) when the list changes around it.
+  PairList old_list{{0, 0, 1}, {1, 2, 2}}, new_list{{0, 1, 3}, {2, 2, 4}};
+  std::vector<Vec3> old_h{{1, 0, 0}, {2, 0, 0}, {3, 0, 0}}, new_h;
+  transfer_history(old_list, old_h, new_list, new_h);
+  EXPECT_EQ(new_h[0].x, 2);
+  EXPECT_EQ(new_h[1].x, 3);
+  EXPECT_EQ(new_h[2].x, 0);
+}

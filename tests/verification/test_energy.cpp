@@ -1,1 +1,172 @@
+// Energy conservation and balance, domain exit, instability detection.
 #include <gtest/gtest.h>
+
+#include <cmath>
+
+#include "arkdem/simulator.hpp"
+#include "arkdem/timestep.hpp"
+#include "support/scenes.hpp"
+
+using namespace arkdem;
+using namespace arkdem::test;
+
+namespace {
+json box_walls(double lx, double ly, double lz, const std::string& mat = "rigid") {
+  json w = json::array();
+  w.push_back({{"type", "plane"}, {"point", {0, 0, 0}}, {"normal", {1, 0, 0}}, {"material", mat}});
+  w.push_back({{"type", "plane"}, {"point", {lx, 0, 0}}, {"normal", {-1, 0, 0}}, {"material", mat}});
+  w.push_back({{"type", "plane"}, {"point", {0, 0, 0}}, {"normal", {0, 1, 0}}, {"material", mat}});
+  w.push_back({{"type", "plane"}, {"point", {0, ly, 0}}, {"normal", {0, -1, 0}}, {"material", mat}});
+  w.push_back({{"type", "plane"}, {"point", {0, 0, 0}}, {"normal", {0, 0, 1}}, {"material", mat}});
+  w.push_back({{"type", "plane"}, {"point", {0, 0, lz}}, {"normal", {0, 0, -1}}, {"material", mat}});
+  return w;
+}
+// 6x6x6 particles of r = 1 mm on a 2.4 mm lattice in a closed box, random velocities of 0.5 m/s.
+json gas_in_a_box(const json& interactions, json sim) {
+  return json{{"materials", {material("m", 2500, 1e7, 0.3)}},
+              {"interactions", interactions},
+              {"generators", {{{"type", "lattice"}, {"packing", "sc"}, {"counts", {6, 6, 6}}, {"spacing", 2.4e-3},
+                               {"origin", {1.2e-3, 1.2e-3, 1.2e-3}}, {"radius", 1e-3}, {"material", "m"},
+                               {"random_velocity", {{"amplitude", 0.5}, {"seed", 7}}}}}},
+              {"walls", box_walls(14.4e-3, 14.4e-3, 14.4e-3)},
+              {"simulator", sim}};
+}
+}  // namespace
+
+namespace {
+// Largest |E(t) - E0| / E0 over the run of the elastic, frictionless gas at dt = fraction x T_Rayleigh.
+double worst_energy_error(double fraction) {
+  json sim = simulator(0, 1e-3, 0.05);
+  sim["simulation_step"] = {{"fraction_of_recommended", fraction}};
+  Simulator s(make_scene(gas_in_a_box({hertz("m", "m", 1.0), hertz("m", "rigid", 1.0)}, sim)));
+  const double e0 = s.system().initial_energy();
+  EXPECT_GT(e0, 0);
+  double worst = 0;
+  std::size_t contacts = 0;
+  while (!s.finished()) {
+    EXPECT_FALSE(s.step());
+    contacts = std::max(contacts, s.system().forces().touching);
+    const Energies e = s.system().energies();
+    worst = std::max(worst, std::fabs(e.mechanical() - e0) / e0);
+    EXPECT_EQ(e.dissipated, 0.0);
+  }
+  EXPECT_GT(contacts, 5u);
+  return worst;
+}
+}  // namespace
+
+TEST(Energy, ElasticFrictionlessBoxConservesEnergy) {
+  // Hertz, e = 1, mu = 0, no gravity: the only error is the integrator's. Velocity Verlet's energy error is
+  // bounded and second order in dt: measured 2.6e-4 at 0.1 T_Rayleigh and 5.2e-5 at 0.05 T_Rayleigh (the worst
+  // point over every step, so the ratio scatters around 4). Tolerances: 5e-4 at 0.1 T_Rayleigh, and halving the
+  // step must divide the error by 3 to 6 (first order would give 2, third order 8).
+  const double coarse = worst_energy_error(0.1), fine = worst_energy_error(0.05);
+  EXPECT_LT(coarse, 5e-4);
+  EXPECT_GT(coarse / fine, 3.0);
+  EXPECT_LT(coarse / fine, 6.0);
+}
+
+TEST(Energy, BalanceClosesWithDampingFrictionAndGravity) {
+  // Linear springs with damping, sliding friction and gravity: kinetic + elastic + dissipated equals the initial
+  // energy plus the work of gravity. The dissipation is booked as the work of the viscous forces over each kick
+  // and the slip loss of each evaluation, so the balance closes to the integrator's error (tolerance 1e-3 of the
+  // energy that flowed; measured about 1e-6).
+  json sim = simulator(2e-5, 1e-3, 0.05, {0, 0, -9.81});
+  Simulator s(make_scene(gas_in_a_box({linear("m", "m", 100, 80, 0.5, 0.5), linear("m", "rigid", 100, 80, 0.5, 0.5)}, sim)));
+  while (!s.finished()) ASSERT_FALSE(s.step());
+  const Energies e = s.system().energies();
+  const double flow = s.system().initial_energy() + std::fabs(e.external_work) + e.dissipated;
+  EXPECT_GT(e.dissipated, 0.3 * flow);  // the test must exercise dissipation
+  EXPECT_NEAR(e.excess(s.system().initial_energy()), 0.0, 1e-3 * flow);
+}
+
+TEST(Energy, HertzMindlinBalanceWithinStatedBound) {
+  // Hertz-Mindlin: the tangential stiffness 8 G* sqrt(R* d) changes with the overlap while the spring is
+  // stretched, which the model does not pay for, so the balance closes only to a few per cent (documented in
+  // docs/physics.md). Bound 5 % of the energy that flowed.
+  json sim = simulator(0, 1e-3, 0.05, {0, 0, -9.81});
+  sim["simulation_step"] = {{"fraction_of_recommended", 0.2}};
+  Simulator s(make_scene(gas_in_a_box({hertz("m", "m", 0.5, 0.5, 0.02), hertz("m", "rigid", 0.5, 0.5, 0.02)}, sim)));
+  while (!s.finished()) ASSERT_FALSE(s.step());
+  const Energies e = s.system().energies();
+  const double flow = s.system().initial_energy() + std::fabs(e.external_work) + e.dissipated;
+  EXPECT_NEAR(e.excess(s.system().initial_energy()), 0.0, 0.05 * flow);
+}
+
+TEST(Domain, ParticleLeavingBecomesInactiveAndFrozen) {
+  json j{{"materials", {material("m", 2500, 1e7, 0.3)}},
+         {"interactions", {hertz("m", "m", 1.0)}},
+         {"particles", {particle(0, 0, 0, 1.0, 0, 0, 1e-3, "m"), particle(-5e-3, 0, 0, 1.0, 0, 0, 1e-3, "m"),
+                        particle(0, 5e-3, 0, 0, 0, 0, 1e-3, "m")}},
+         {"simulator", simulator(1e-4, 1e-3, 0.02)}};
+  j["simulator"]["simulation_domain"] = {{"min", {-0.01, -0.01, -0.01}}, {"max", {0.01055, 0.01, 0.01}}};
+  Simulator s(make_scene(j));
+  // Particle 0 crosses x = 0.01055 between the steps at t = 0.0105 and 0.0106; particle 1 between 0.0155 and 0.0156.
+  while (!s.finished()) {
+    ASSERT_FALSE(s.step());
+    const double t = s.time();
+    const auto& st = s.system().state();
+    EXPECT_EQ(st.active[0] != 0, t < 0.01055) << t;
+    EXPECT_EQ(st.active[1] != 0, t < 0.01555) << t;
+    EXPECT_TRUE(st.active[2]);
+    for (std::size_t p = 0; p < s.system().pairs().size(); ++p) {
+      if (!st.active[0]) EXPECT_NE(s.system().pairs().first[p], 0u);
+    }
+  }
+  // Frozen where it left: particle 1 stopped just outside and particle 0 is not dragged along.
+  const auto& st = s.system().state();
+  EXPECT_NEAR(st.x[0].x, 0.0106, 1e-12);
+  EXPECT_NEAR(st.x[1].x, 0.0106, 1e-12);  // -5e-3 + 0.0156
+  // Both would now overlap completely, but inactive particles never interact.
+  EXPECT_EQ(norm(s.system().forces().force[0]), 0.0);
+  EXPECT_GT(s.system().energies().removed, 0.0);
+}
+
+TEST(Instability, LargeStepIsDetectedByOverlap) {
+  // 5 T_Rayleigh: a wall impact overshoots far into the wall within one step.
+  json j{{"materials", {material("m", 2500, 1e7, 0.3)}},
+         {"interactions", {hertz("m", "rigid", 1.0)}},
+         {"particles", {particle(0, 0, 1.05e-3, 0, 0, -5.0, 1e-3, "m")}},
+         {"walls", {floor_wall()}},
+         {"simulator", simulator(0, 1e-3, 1e-2)}};
+  j["simulator"]["simulation_step"] = {{"fraction_of_recommended", 5.0}};
+  Simulator s(make_scene(j));
+  std::optional<Instability> bad;
+  while (!s.finished() && !(bad = s.step())) {}
+  ASSERT_TRUE(bad);
+  EXPECT_EQ(bad->particle, 0);
+  EXPECT_NE(bad->cause.find("overlap"), std::string::npos) << bad->cause;
+}
+
+TEST(Instability, NonFiniteValuesAreDetected) {
+  json j{{"materials", {material("m", 2500, 1e7, 0.3)}},
+         {"interactions", {hertz("m", "m", 1.0)}},
+         {"particles", {particle(0, 0, 0, 0, 0, 0, 1e-3, "m"), particle(1, 0, 0, 1e308, 0, 0, 1e-3, "m"),
+                        particle(2, 0, 0, 1e308, 0, 0, 1e-3, "m")}},
+         {"simulator", simulator(10.0, 10.0, 100.0)}};
+  Simulator s(make_scene(j));
+  auto bad = s.step();  // x = 1 + 1e308 * 10 overflows
+  ASSERT_TRUE(bad);
+  EXPECT_EQ(bad->particle, 1);  // the lowest-numbered particle with a non-finite value
+  EXPECT_NE(bad->cause.find("non-finite"), std::string::npos);
+}
+
+TEST(Instability, EnergyGrowthOfAnUnstableStepIsDetected) {
+  // A particle resting on a linear spring under gravity, integrated at h w0 = 2.2 > 2 (velocity Verlet's
+  // stability limit): the oscillation grows by about 2.6x per step. The overlap limit is raised so that the energy
+  // criterion must see it first.
+  const double kn = 1e4, r = 1e-3, m = 4.0 / 3.0 * M_PI * r * r * r * 2500, w0 = std::sqrt(kn / m), h = 2.2 / w0;
+  const double rest = m * 9.81 / kn;
+  json j{{"materials", {material("m", 2500, 1e7, 0.3)}},
+         {"interactions", {linear("m", "rigid", kn, 0, 1.0)}},
+         {"particles", {particle(0, 0, r - 1.01 * rest, 0, 0, 0, r, "m")}},
+         {"walls", {floor_wall()}},
+         {"simulator", simulator(h, h, 1000 * h, {0, 0, -9.81})}};
+  j["simulator"]["instability"] = {{"max_overlap_fraction", 1.0}};
+  Simulator s(make_scene(j));
+  std::optional<Instability> bad;
+  while (!s.finished() && !(bad = s.step()) && !(bad = s.check_energy())) {}
+  ASSERT_TRUE(bad);
+  EXPECT_NE(bad->cause.find("energy"), std::string::npos) << bad->cause;
+  EXPECT_LT(s.steps_done(), 40u);
+}

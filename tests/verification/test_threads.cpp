@@ -1,1 +1,60 @@
+// 1 and 2 threads give bitwise identical trajectories: pair forces are computed in parallel into per-pair slots
+// and summed per particle in a fixed order, so the thread count never changes the floating-point order.
 #include <gtest/gtest.h>
+#include <omp.h>
+
+#include <cstring>
+
+#include "arkdem/simulator.hpp"
+#include "support/scenes.hpp"
+
+using namespace arkdem;
+using namespace arkdem::test;
+
+namespace {
+Scene frictional_walled_scene() {
+  // 2 x 1024 particles (fcc 8x8x4, pre-compressed by 0.5 %), two radii, friction and rolling resistance, gravity, a floor and a tilted wall.
+  json gen1{{"type", "lattice"}, {"packing", "fcc"}, {"counts", {8, 8, 4}}, {"spacing", 1.99e-3},
+            {"origin", {1.1e-3, 1.1e-3, 1.1e-3}}, {"radius", 1e-3}, {"material", "m"},
+            {"random_velocity", {{"amplitude", 0.3}, {"seed", 3}}}};
+  json gen2 = gen1;
+  gen2["radius"] = 0.8e-3;
+  gen2["origin"] = {1.1e-3, 1.1e-3, 14e-3};
+  gen2["random_velocity"]["seed"] = 4;
+  json j{{"materials", {material("m", 2500, 1e7, 0.3)}},
+         {"interactions", {hertz("m", "m", 0.5, 0.5, 0.05), hertz("m", "rigid", 0.5, 0.5, 0.05)}},
+         {"generators", {gen1, gen2}},
+         {"walls", {floor_wall(), {{"type", "plane"}, {"point", {0, 0, 0}}, {"normal", {1, 0, 0.2}}}}},
+         {"simulator", simulator(0, 1e-3, 1e-3, {0, 0, -9.81})}};
+  j["simulator"]["simulation_step"] = {{"fraction_of_recommended", 0.2}};
+  j["simulator"]["end_time"] = 300 * 0.2 * 8.6543e-5 * 0.8;  // about 300 steps
+  return make_scene(j);
+}
+
+State run_with(int threads) {
+  omp_set_num_threads(threads);
+  Simulator s(frictional_walled_scene());
+  std::size_t most = 0;
+  while (!s.finished()) {
+    EXPECT_FALSE(s.step());
+    most = std::max(most, s.system().forces().touching);
+  }
+  EXPECT_GT(most, 5000u);
+  EXPECT_GT(s.system().rebuilds(), 1u);
+  return s.system().state();
+}
+
+bool same_bits(const std::vector<Vec3>& a, const std::vector<Vec3>& b) {
+  return a.size() == b.size() && std::memcmp(a.data(), b.data(), a.size() * sizeof(Vec3)) == 0;
+}
+}  // namespace
+
+TEST(Threads, OneAndTwoThreadsBitwiseIdentical) {
+  const int before = omp_get_max_threads();
+  const State one = run_with(1), two = run_with(2);
+  omp_set_num_threads(before);
+  EXPECT_TRUE(same_bits(one.x, two.x));
+  EXPECT_TRUE(same_bits(one.v, two.v));
+  ASSERT_FALSE(one.w.empty());
+  EXPECT_TRUE(same_bits(one.w, two.w));
+}

@@ -27,7 +27,8 @@ template <class NormalLaw, bool Rotation>
 inline ContactResult evaluate_contact(const PairParams& p, const ContactGeometry& g, const Vec3& xi_old, double h) {
   ContactResult r{};
   const NormalResult nr = NormalLaw::eval(p, g.overlap, g.r_eff);
-  const double f_damp = damping_force(p.gamma, g.m_eff, nr.stiffness, g.v_n);
+  double f_damp = damping_force(p.gamma, g.m_eff, nr.stiffness, g.v_n);
+  if (p.tensile_cutoff && nr.force + f_damp < 0) f_damp = -nr.force;  // never pull
   r.f_normal = nr.force + f_damp;
   r.force = r.f_normal * g.n;
   r.energy = nr.energy;

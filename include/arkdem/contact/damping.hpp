@@ -1,9 +1,17 @@
 // Viscous damping, one law for every normal and tangential spring:  F_d = -gamma sqrt(m* K) v,
 // K the spring's current stiffness. For a linear spring gamma = 2 zeta gives the closed-form restitution
-// zeta = -ln e / sqrt(pi^2 + ln^2 e). For Hertz, K ~ d^{1/2} (Tsuji-type): the restitution then depends on gamma
-// only, not on speed or material, and gamma is found once by solving the dimensionless impact (calibration below).
+// zeta = -ln e / sqrt(pi^2 + ln^2 e). For Hertz, K ~ d^{1/2} (Tsuji-type damping): the restitution then depends on
+// gamma only, not on speed, size or material, and gamma is found once by solving the dimensionless impact.
+//
+// With the normal force allowed to pull near the end of the contact (the default, as in LAMMPS, LIGGGHTS and
+// MUSEN) the ln(e) coefficient of MUSEN/EDEM, gamma = -2 sqrt(5/6) ln e / sqrt(pi^2 + ln^2 e), is exact for Hertz
+// too (Antypov & Elliott 2011, EPL 94:50004; the calibration below reproduces it to 1e-6). With a tensile
+// cut-off (F_n >= 0, no pull) the contact ends before the overlap closes, both closed forms fail, and only the
+// calibrated coefficient gives the requested restitution.
 #pragma once
 #include <cmath>
+
+#include "arkdem/scene.hpp"
 
 namespace arkdem {
 
@@ -11,13 +19,15 @@ inline double damping_force(double gamma, double m_eff, double stiffness, double
   return -gamma * std::sqrt(m_eff * stiffness) * velocity;
 }
 
-// Linear spring-dashpot: gamma = 2 zeta for the requested restitution (exact).
+// Linear spring-dashpot without cut-off: gamma = 2 zeta (exact).
 double linear_gamma_for_restitution(double e);
-// MUSEN/EDEM formula: gamma = -2 sqrt(5/6) beta, beta = ln e / sqrt(pi^2 + ln^2 e) (exact only for linear springs).
+// MUSEN/EDEM formula: gamma = -2 sqrt(5/6) beta, beta = ln e / sqrt(pi^2 + ln^2 e).
 double musen_gamma_for_restitution(double e);
-// Hertz with the damping above: the gamma whose impact gives restitution e (bisection on the dimensionless impact).
-double hertz_gamma_for_restitution(double e);
-// Restitution of the dimensionless Hertz impact s'' = -s^{3/2} - gamma sqrt(3/2) s^{1/4} s', s(0)=0, s'(0)=1.
-double hertz_restitution_for_gamma(double gamma);
+// Restitution of the dimensionless impact, s(0) = 0, s'(0) = 1, until the overlap s returns to 0:
+//   Hertz:  s'' = -[s^{3/2} + gamma sqrt(3/2) s^{1/4} s'],   linear:  s'' = -[s + gamma s'],
+// the bracket clipped at 0 when `tensile_cutoff`.
+double restitution_for_gamma(ContactModel model, double gamma, bool tensile_cutoff);
+// The gamma whose impact gives restitution e (bisection on the function above; cached).
+double gamma_for_restitution(ContactModel model, double e, bool tensile_cutoff);
 
 }  // namespace arkdem

@@ -15,6 +15,7 @@ struct PairParams {
   double gamma = 0;      // damping coefficient: F_d = -gamma sqrt(m* K) v, K the current contact stiffness
   double mu_s = 0, mu_r = 0;
   double restitution = 1;
+  bool tensile_cutoff = false;  // clip the total normal force at 0 (no pull)
   bool tangential() const { return mu_s > 0 && (model == ContactModel::HertzMindlin || kt > 0); }
 };
 
