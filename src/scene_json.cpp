@@ -463,6 +463,10 @@ Scene parse_scene(const std::string& json_text, const std::string& origin, const
     if (auto p = what.find("parse error"); p != std::string::npos) what = what.substr(p);
     throw SceneError(origin + ": " + line_column(json_text, e.byte == 0 ? 0 : e.byte - 1) + ": malformed JSON (" +
                      what + ")");
+  } catch (const json::out_of_range& e) {  // a number beyond the range of a double, e.g. 1e999
+    std::string what = e.what();
+    if (auto p = what.find("] "); p != std::string::npos) what = what.substr(p + 2);
+    throw SceneError(origin + ": malformed JSON (" + what + "): numbers must be finite doubles");
   }
   Parser p{origin, {}, {}, {}};
   const Node root(j, "", origin);

@@ -15,10 +15,14 @@ add_executable(arkdem_tests
 target_include_directories(arkdem_tests PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})
 target_compile_definitions(arkdem_tests PRIVATE ARKDEM_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
 target_link_libraries(arkdem_tests PRIVATE arkdem::arkdem GTest::gtest_main hdf5::hdf5)
-gtest_discover_tests(arkdem_tests DISCOVERY_TIMEOUT 60 PROPERTIES TIMEOUT 300)
+# The whole suite runs at 1 and at 2 OpenMP threads.
+foreach(nt 1 2)
+  gtest_discover_tests(arkdem_tests TEST_PREFIX "threads${nt}." DISCOVERY_TIMEOUT 60
+                       PROPERTIES TIMEOUT 300 ENVIRONMENT "OMP_NUM_THREADS=${nt}")
+endforeach()
 
 add_executable(arkdem_cli_tests cli/test_bad_input.cpp)
-target_link_libraries(arkdem_cli_tests PRIVATE GTest::gtest_main)
+target_link_libraries(arkdem_cli_tests PRIVATE GTest::gtest_main nlohmann_json::nlohmann_json hdf5::hdf5)
 target_compile_definitions(arkdem_cli_tests PRIVATE ARKDEM_EXE="$<TARGET_FILE:arkdem>")
 add_dependencies(arkdem_cli_tests arkdem)
 gtest_discover_tests(arkdem_cli_tests DISCOVERY_TIMEOUT 60 PROPERTIES TIMEOUT 300)

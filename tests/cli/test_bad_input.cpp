@@ -1,1 +1,296 @@
+// The command line end to end: every bad-input rule of docs/scene-format.md gives exit code 2, a message naming the
+// file, the JSON path and the rule, and no result file; unstable runs exit 3; results are never half-written.
 #include <gtest/gtest.h>
+#include <hdf5.h>
+#include <sys/wait.h>
+
+#include <array>
+#include <cstdio>
+#include <filesystem>
+#include <fstream>
+#include <nlohmann/json.hpp>
+#include <string>
+
+using nlohmann::json;
+namespace fs = std::filesystem;
+
+namespace {
+
+struct Result {
+  int code;
+  std::string output;  // stdout and stderr
+};
+
+Result run(const std::string& args) {
+  const std::string cmd = std::string(ARKDEM_EXE) + " " + args + " 2>&1";
+  FILE* p = popen(cmd.c_str(), "r");
+  std::string out;
+  std::array<char, 4096> buf;
+  while (std::size_t n = fread(buf.data(), 1, buf.size(), p)) out.append(buf.data(), n);
+  const int status = pclose(p);
+  return {WIFEXITED(status) ? WEXITSTATUS(status) : -1, out};
+}
+
+class Cli : public ::testing::Test {
+ protected:
+  fs::path dir;
+  void SetUp() override {
+    dir = fs::temp_directory_path() /
+          ("arkdem_cli_" + std::string(::testing::UnitTest::GetInstance()->current_test_info()->name()));
+    fs::remove_all(dir);
+    fs::create_directories(dir);
+  }
+  void TearDown() override { fs::remove_all(dir); }
+
+  static json valid() {
+    return json::parse(R"({
+      "materials": [{"name": "glass", "density": 2500, "youngs_modulus": 1e7, "poisson_ratio": 0.3}],
+      "interactions": [{"materials": ["glass", "glass"], "model": "hertz_mindlin", "restitution": 0.5,
+                        "sliding_friction": 0.3, "rolling_friction": 0.0}],
+      "particles": [{"position": [0, 0, 0], "velocity": [0.1, 0, 0], "radius": 1e-3, "material": "glass"},
+                    {"position": [3e-3, 0, 0], "velocity": [-0.1, 0, 0], "radius": 1e-3, "material": "glass"}],
+      "simulator": {"simulation_step": 1e-6, "saving_step": 1e-4, "end_time": 1e-3,
+                    "simulation_domain": {"min": [-1, -1, -1], "max": [1, 1, 1]}}
+    })");
+  }
+  std::string write(const std::string& name, const std::string& text) {
+    const fs::path f = dir / name;
+    std::ofstream(f) << text;
+    return f.string();
+  }
+  // Runs a bad scene; expects exit 2, every fragment in the message, and no result file.
+  void expect_rejected(const std::string& text, const std::vector<std::string>& fragments) {
+    const std::string scene = write("bad.json", text);
+    const fs::path out = dir / "out.h5";
+    const Result r = run("run " + scene + " -o " + out.string());
+    EXPECT_EQ(r.code, 2) << r.output;
+    EXPECT_NE(r.output.find(scene), std::string::npos) << "message must name the file: " << r.output;
+    for (const auto& f : fragments) EXPECT_NE(r.output.find(f), std::string::npos) << "missing '" << f << "' in: " << r.output;
+    EXPECT_FALSE(fs::exists(out));
+    EXPECT_FALSE(fs::exists(out.string() + ".partial"));
+  }
+  void expect_rejected(const json& j, const std::vector<std::string>& fragments) { expect_rejected(j.dump(2), fragments); }
+};
+
+}  // namespace
+
+TEST_F(Cli, ValidSceneRunsAndWritesResult) {
+  const fs::path out = dir / "ok.h5";
+  const Result r = run("run " + write("ok.json", valid().dump()) + " -o " + out.string());
+  EXPECT_EQ(r.code, 0) << r.output;
+  EXPECT_TRUE(fs::exists(out));
+  EXPECT_NE(r.output.find("status: completed"), std::string::npos) << r.output;
+  EXPECT_NE(r.output.find(out.string()), std::string::npos) << r.output;
+  const Result q = run("run " + write("ok.json", valid().dump()) + " -o " + (dir / "q.h5").string() + " --quiet");
+  EXPECT_EQ(q.code, 0);
+  EXPECT_TRUE(q.output.empty()) << q.output;
+}
+
+TEST_F(Cli, MalformedJsonNamesLineAndColumn) {
+  expect_rejected(std::string("{\n  \"materials\": [\n    {\"name\": \"g\",, }\n  ]\n}\n"), {"line 3", "malformed JSON"});
+  expect_rejected(std::string("{\"materials\": ["), {"line 1", "malformed JSON"});
+  expect_rejected(std::string("{\"materials\": [{\"density\": NaN}]}"), {"malformed JSON"});  // JSON has no NaN
+}
+
+TEST_F(Cli, UnknownKeySuggestsNearest) {
+  json j = valid();
+  j["materials"][0]["densty"] = 1;
+  expect_rejected(j, {"materials[0].densty", "unknown key", "did you mean 'density'"});
+  j = valid();
+  j["simulator"]["end_tme"] = 1;
+  expect_rejected(j, {"simulator.end_tme", "did you mean 'end_time'"});
+}
+
+TEST_F(Cli, MissingRequiredKey) {
+  json j = valid();
+  j["particles"][1].erase("radius");
+  expect_rejected(j, {"particles[1].radius", "is required"});
+  j = valid();
+  j["simulator"].erase("end_time");
+  expect_rejected(j, {"simulator.end_time", "is required"});
+}
+
+TEST_F(Cli, WrongTypes) {
+  json j = valid();
+  j["particles"][0]["radius"] = "big";
+  expect_rejected(j, {"particles[0].radius", "must be a number"});
+  j = valid();
+  j["particles"][0]["position"] = {0, 0};
+  expect_rejected(j, {"particles[0].position", "array of 3 numbers"});
+  j = valid();
+  j["materials"] = json::object();
+  expect_rejected(j, {"materials", "must be an array"});
+}
+
+TEST_F(Cli, NonPositiveQuantities) {
+  for (double bad : {0.0, -1e-3}) {
+    json j = valid();
+    j["particles"][1]["radius"] = bad;
+    expect_rejected(j, {"particles[1].radius", "must be > 0"});
+  }
+  json j = valid();
+  j["materials"][0]["density"] = -5;
+  expect_rejected(j, {"materials[0].density", "must be > 0"});
+  j = valid();
+  j["materials"][0]["youngs_modulus"] = 0;
+  expect_rejected(j, {"materials[0].youngs_modulus", "must be > 0"});
+  j = valid();
+  j["simulator"]["simulation_step"] = 0;
+  expect_rejected(j, {"simulator.simulation_step", "must be > 0"});
+  j = valid();
+  j["simulator"]["simulation_step"] = {{"fraction_of_recommended", -0.2}};
+  expect_rejected(j, {"simulator.simulation_step.fraction_of_recommended", "must be > 0"});
+}
+
+TEST_F(Cli, NonFiniteNumber) {
+  // 1e999 overflows a double: rejected while reading the JSON, naming the number.
+  std::string text = valid().dump();
+  const std::string e = "10000000.0";
+  ASSERT_NE(text.find(e), std::string::npos) << text;
+  text.replace(text.find(e), e.size(), "1e999");
+  expect_rejected(text, {"number overflow", "1e999", "finite"});
+}
+
+TEST_F(Cli, PoissonRatioOutsideRange) {
+  for (double bad : {0.5, -1.0, 0.7}) {
+    json j = valid();
+    j["materials"][0]["poisson_ratio"] = bad;
+    expect_rejected(j, {"materials[0].poisson_ratio", "must lie in (-1, 0.5)"});
+  }
+}
+
+TEST_F(Cli, RestitutionOutsideRange) {
+  for (double bad : {0.0, 1.5, -0.2}) {
+    json j = valid();
+    j["interactions"][0]["restitution"] = bad;
+    expect_rejected(j, {"interactions[0].restitution", "must lie in (0, 1]"});
+  }
+}
+
+TEST_F(Cli, NegativeFriction) {
+  json j = valid();
+  j["interactions"][0]["sliding_friction"] = -0.1;
+  expect_rejected(j, {"interactions[0].sliding_friction", "must be >= 0"});
+  j = valid();
+  j["interactions"][0]["rolling_friction"] = -0.1;
+  expect_rejected(j, {"interactions[0].rolling_friction", "must be >= 0"});
+}
+
+TEST_F(Cli, MaterialPairThatCanMeetWithoutInteraction) {
+  json j = valid();
+  j["walls"] = {{{"type", "plane"}, {"point", {0, 0, -0.5}}, {"normal", {0, 0, 1}}}};
+  expect_rejected(j, {"interactions", "no interaction for materials ('glass', 'rigid')", "walls[0]"});
+  j = valid();
+  j["materials"].push_back({{"name", "steel"}, {"density", 7800}, {"youngs_modulus", 2e11}, {"poisson_ratio", 0.3}});
+  j["particles"][1]["material"] = "steel";
+  expect_rejected(j, {"no interaction for materials ('glass', 'steel')", "particles[0]", "particles[1]"});
+  j = valid();
+  j["particles"][1]["material"] = "glas";
+  expect_rejected(j, {"particles[1].material", "unknown material 'glas'", "did you mean 'glass'"});
+}
+
+TEST_F(Cli, SavingStepSmallerThanSimulationStep) {
+  json j = valid();
+  j["simulator"]["saving_step"] = 1e-7;
+  expect_rejected(j, {"simulator.saving_step", "must be >= the simulation step"});
+}
+
+TEST_F(Cli, ParticleOutsideDomainAtStart) {
+  json j = valid();
+  j["particles"][1]["position"] = {3, 0, 0};
+  expect_rejected(j, {"particles[1]", "outside simulator.simulation_domain"});
+  j = valid();
+  j["generators"] = {{{"type", "lattice"}, {"packing", "sc"}, {"counts", {3, 1, 1}}, {"spacing", 0.8},
+                      {"origin", {0, 0.5, 0.5}}, {"radius", 1e-3}, {"material", "glass"}}};
+  expect_rejected(j, {"generators[0] (generated particle 2)", "outside simulator.simulation_domain"});
+}
+
+TEST_F(Cli, BadEnumerations) {
+  json j = valid();
+  j["simulator"]["integrator"] = "verlett";
+  expect_rejected(j, {"simulator.integrator", "did you mean 'verlet'"});
+  j = valid();
+  j["interactions"][0]["model"] = "hertz";
+  expect_rejected(j, {"interactions[0].model", "not one of"});
+  const Result r = run("run " + write("ok.json", valid().dump()) + " -o " + (dir / "x.h5").string() + " --integrator rk99");
+  EXPECT_EQ(r.code, 2);
+  EXPECT_NE(r.output.find("--integrator"), std::string::npos) << r.output;
+  EXPECT_FALSE(fs::exists(dir / "x.h5"));
+}
+
+TEST_F(Cli, MissingSceneFile) {
+  const Result r = run("run " + (dir / "nope.json").string() + " -o " + (dir / "x.h5").string());
+  EXPECT_EQ(r.code, 2);
+  EXPECT_NE(r.output.find("cannot open"), std::string::npos) << r.output;
+}
+
+TEST_F(Cli, ExistingResultIsNeverLost) {
+  const std::string out = (dir / "keep.h5").string();
+  std::ofstream(out) << "precious";
+  const std::string ok = write("ok.json", valid().dump());
+  Result r = run("run " + ok + " -o " + out);
+  EXPECT_EQ(r.code, 2);
+  EXPECT_NE(r.output.find("--overwrite"), std::string::npos) << r.output;
+  // A bad scene with --overwrite leaves the old result in place.
+  json bad = valid();
+  bad["particles"][0]["radius"] = -1;
+  r = run("run " + write("bad.json", bad.dump()) + " -o " + out + " --overwrite");
+  EXPECT_EQ(r.code, 2);
+  std::ifstream in(out);
+  std::string content;
+  in >> content;
+  EXPECT_EQ(content, "precious");
+  // A good one replaces it.
+  r = run("run " + ok + " -o " + out + " --overwrite --quiet");
+  EXPECT_EQ(r.code, 0) << r.output;
+  EXPECT_GT(fs::file_size(out), 1000u);
+}
+
+TEST_F(Cli, UnstableRunExitsThreeAndKeepsAReadableVerdict) {
+  json j = valid();
+  j["simulator"]["simulation_step"] = {{"fraction_of_recommended", 5.0}};
+  j["simulator"]["saving_step"] = 1e-2;
+  j["simulator"]["end_time"] = 1.0;
+  j["particles"][1]["position"] = {2.05e-3, 0, 0};
+  j["particles"][1]["velocity"] = {-1, 0, 0};
+  const std::string out = (dir / "unstable.h5").string();
+  const Result r = run("run " + write("u.json", j.dump()) + " -o " + out);
+  EXPECT_EQ(r.code, 3) << r.output;
+  EXPECT_NE(r.output.find("unstable at t = "), std::string::npos) << r.output;
+  EXPECT_NE(r.output.find("first offending particle"), std::string::npos) << r.output;
+  ASSERT_TRUE(fs::exists(out));
+  H5Eset_auto2(H5E_DEFAULT, nullptr, nullptr);
+  const hid_t f = H5Fopen(out.c_str(), H5F_ACC_RDONLY, H5P_DEFAULT);
+  ASSERT_GE(f, 0);
+  const hid_t d = H5Dopen2(f, "run/status", H5P_DEFAULT);
+  const hid_t t = H5Dget_type(d);
+  char* p = nullptr;
+  H5Dread(d, t, H5S_ALL, H5S_ALL, H5P_DEFAULT, &p);
+  EXPECT_STREQ(p, "unstable");
+  H5free_memory(p);
+  H5Tclose(t); H5Dclose(d); H5Fclose(f);
+}
+
+TEST_F(Cli, TimestepJsonAndHelp) {
+  const Result r = run("timestep " + write("ok.json", valid().dump()) + " --json");
+  ASSERT_EQ(r.code, 0) << r.output;
+  const json j = json::parse(r.output);
+  EXPECT_NEAR(j["t_rayleigh"].get<double>(), 8.6543e-5, 1e-9);  // physics-references.md: 0.2 T_R = 1.7308e-5 s
+  EXPECT_EQ(j["rayleigh_particle"], 0);
+  EXPECT_NEAR(j["scene_step_over_t_rayleigh"].get<double>(), 1e-6 / 8.6543e-5, 1e-6);
+  for (const char* sub : {"", "run ", "timestep ", "methods "}) {
+    const Result h = run(std::string(sub) + "--help");
+    EXPECT_EQ(h.code, 0) << sub;
+    EXPECT_NE(h.output.find("Usage"), std::string::npos) << sub;
+  }
+  const Result m = run("methods");
+  EXPECT_EQ(m.code, 0);
+  EXPECT_NE(m.output.find("verlet"), std::string::npos);
+  EXPECT_NE(m.output.find("leapfrog"), std::string::npos);
+}
+
+TEST_F(Cli, DefaultSceneRuns) {
+  const Result r = run("timestep default");
+  EXPECT_EQ(r.code, 0) << r.output;
+  EXPECT_NE(r.output.find("T_Rayleigh"), std::string::npos);
+}
