@@ -70,7 +70,7 @@ TEST(Energy, BalanceClosesWithDampingFrictionAndGravity) {
   // Linear springs with damping, sliding friction and gravity: kinetic + elastic + dissipated equals the initial
   // energy plus the work of gravity. The dissipation is booked as the work of the viscous forces over each kick
   // and the slip loss of each evaluation, so the balance closes to the integrator's error (tolerance 1e-3 of the
-  // energy that flowed; measured about 1e-6).
+  // energy that flowed; measured 2.5e-4, the Verlet error of the collisions at this step).
   json sim = simulator(2e-5, 1e-3, 0.05, {0, 0, -9.81});
   Simulator s(make_scene(gas_in_a_box({linear("m", "m", 100, 80, 0.5, 0.5), linear("m", "rigid", 100, 80, 0.5, 0.5)}, sim)));
   while (!s.finished()) ASSERT_FALSE(s.step());
@@ -78,12 +78,13 @@ TEST(Energy, BalanceClosesWithDampingFrictionAndGravity) {
   const double flow = s.system().initial_energy() + std::fabs(e.external_work) + e.dissipated;
   EXPECT_GT(e.dissipated, 0.3 * flow);  // the test must exercise dissipation
   EXPECT_NEAR(e.excess(s.system().initial_energy()), 0.0, 1e-3 * flow);
+  std::printf("balance residual %.3e of the energy that flowed\n", e.excess(s.system().initial_energy()) / flow);
 }
 
 TEST(Energy, HertzMindlinBalanceWithinStatedBound) {
   // Hertz-Mindlin: the tangential stiffness 8 G* sqrt(R* d) changes with the overlap while the spring is
   // stretched, which the model does not pay for, so the balance closes only to a few per cent (documented in
-  // docs/physics.md). Bound 5 % of the energy that flowed.
+  // docs/physics.md). Bound 5 % of the energy that flowed; measured 3.3 %.
   json sim = simulator(0, 1e-3, 0.05, {0, 0, -9.81});
   sim["simulation_step"] = {{"fraction_of_recommended", 0.2}};
   Simulator s(make_scene(gas_in_a_box({hertz("m", "m", 0.5, 0.5, 0.02), hertz("m", "rigid", 0.5, 0.5, 0.02)}, sim)));
@@ -91,6 +92,7 @@ TEST(Energy, HertzMindlinBalanceWithinStatedBound) {
   const Energies e = s.system().energies();
   const double flow = s.system().initial_energy() + std::fabs(e.external_work) + e.dissipated;
   EXPECT_NEAR(e.excess(s.system().initial_energy()), 0.0, 0.05 * flow);
+  std::printf("balance residual %.3e of the energy that flowed\n", e.excess(s.system().initial_energy()) / flow);
 }
 
 TEST(Domain, ParticleLeavingBecomesInactiveAndFrozen) {
