@@ -68,7 +68,7 @@ void DemSystem::update_neighbors(bool force_rebuild) {
   const std::size_t n = state_.size();
   if (!force_rebuild) {
     double max_d2 = 0;
-#pragma omp parallel for reduction(max : max_d2) schedule(static)
+#pragma omp parallel for reduction(max : max_d2) schedule(static) if (n >= kParallelMin)
     for (std::size_t i = 0; i < n; ++i)
       if (state_.active[i]) max_d2 = std::max(max_d2, norm2(state_.x[i] - x_at_build_[i]));
     if (4.0 * max_d2 <= skin_ * skin_) return;
@@ -116,7 +116,7 @@ void DemSystem::pair_loop(double h) {
   const auto& rad = props_.radius; const auto& mass = props_.mass; const auto& mat = props_.material;
   OverlapMax best;
   std::size_t touching = 0;
-#pragma omp parallel
+#pragma omp parallel if (np >= kParallelMin)
   {
     OverlapMax mine;
     std::size_t my_touching = 0;
@@ -183,7 +183,7 @@ void DemSystem::wall_loop(double h) {
   const auto& rad = props_.radius; const auto& mass = props_.mass; const auto& mat = props_.material;
   OverlapMax best{out_.max_overlap_ratio, out_.max_overlap_particle};
   std::size_t touching = 0;
-#pragma omp parallel
+#pragma omp parallel if (nw >= kParallelMin)
   {
     OverlapMax mine;
     std::size_t my_touching = 0;
@@ -238,7 +238,7 @@ void DemSystem::reduce() {
   const std::size_t n = state_.size();
   const Vec3 g = scene_.simulator.external_acceleration;
   const bool rot = rotation_;
-#pragma omp parallel for schedule(static)
+#pragma omp parallel for schedule(static) if (n >= kParallelMin)
   for (std::size_t k = 0; k < n; ++k) {
     Vec3 f{}, m{}, fd{}, md{};
     double slip = 0;

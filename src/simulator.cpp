@@ -42,7 +42,7 @@ std::optional<Instability> Simulator::step() {
   std::int64_t bad = none;
   const std::int64_t n = static_cast<std::int64_t>(s.size());
   const bool rot = s.has_rotation();
-#pragma omp parallel for reduction(min : bad) schedule(static)
+#pragma omp parallel for reduction(min : bad) schedule(static) if (n >= static_cast<std::int64_t>(kParallelMin))
   for (std::int64_t i = 0; i < n; ++i) {
     const bool ok = isfinite(s.x[i]) && isfinite(s.v[i]) && isfinite(f.force[i]) && (!rot || isfinite(s.w[i]));
     if (!ok && i < bad) bad = i;

@@ -13,6 +13,10 @@
 
 namespace arkdem {
 
+// Loops shorter than this run on one thread: a parallel region costs more than it saves on a few hundred items.
+// Results do not depend on it (every loop writes its own slots; reductions are order-independent or fixed-order).
+inline constexpr std::size_t kParallelMin = 512;
+
 struct Energies {
   double kinetic_translational = 0, kinetic_rotational = 0, elastic = 0, dissipated = 0, external_work = 0;
   double removed = 0;  // kinetic energy carried out of the domain by deactivated particles

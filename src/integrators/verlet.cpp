@@ -17,7 +17,7 @@ void kick(DemSystem& sys, double c, double drift) {
   std::vector<double>& diss = sys.dissipated();
   const std::size_t n = s.size();
   const bool rot = s.has_rotation();
-#pragma omp parallel for schedule(static)
+#pragma omp parallel for schedule(static) if (n >= kParallelMin)
   for (std::size_t i = 0; i < n; ++i) {
     if (!s.active[i]) continue;
     const Vec3 v_old = s.v[i];
@@ -41,7 +41,7 @@ void new_forces(DemSystem& sys, double dt) {
   std::vector<double>& diss = sys.dissipated();
   const std::vector<double>& slip = sys.forces().slip;
   const std::size_t n = diss.size();
-#pragma omp parallel for schedule(static)
+#pragma omp parallel for schedule(static) if (n >= kParallelMin)
   for (std::size_t i = 0; i < n; ++i) diss[i] += slip[i];
 }
 }  // namespace
