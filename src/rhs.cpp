@@ -58,6 +58,7 @@ DemSystem::DemSystem(const Scene& scene) : scene_(scene), table_(build_pair_tabl
   out_.damping_force.assign(n, Vec3{});
   if (rotation_) out_.damping_torque.assign(n, Vec3{});
   out_.slip.assign(n, 0.0);
+  out_.power.assign(n, 0.0);
   update_neighbors(true);
   compute_forces(0.0);
   commit_history();
@@ -100,9 +101,9 @@ void DemSystem::update_neighbors(bool force_rebuild) {
   }
   const std::size_t np = pairs_.size(), nw = wall_pairs_.size();
   out_.pair_force.resize(np); out_.pair_history.resize(np); out_.pair_energy.resize(np);
-  out_.pair_damping.resize(np); out_.pair_slip.resize(np);
+  out_.pair_damping.resize(np); out_.pair_slip.resize(np); out_.pair_slip_power.resize(np); out_.pair_rate.resize(np);
   out_.wall_force.resize(nw); out_.wall_history.resize(nw); out_.wall_energy.resize(nw);
-  out_.wall_damping.resize(nw); out_.wall_slip.resize(nw);
+  out_.wall_damping.resize(nw); out_.wall_slip.resize(nw); out_.wall_slip_power.resize(nw); out_.wall_rate.resize(nw);
   if (rotation_) {
     out_.pair_torque_i.resize(np); out_.pair_torque_j.resize(np); out_.wall_torque.resize(nw);
     out_.pair_damping_torque_i.resize(np); out_.pair_damping_torque_j.resize(np); out_.wall_damping_torque.resize(nw);
@@ -110,16 +111,16 @@ void DemSystem::update_neighbors(bool force_rebuild) {
 }
 
 template <class Law, bool Rot>
-void DemSystem::pair_loop(double h) {
+void DemSystem::pair_loop(const StateView& s, double h) {
   const std::size_t np = pairs_.size();
-  const auto& x = state_.x; const auto& v = state_.v; const auto& w = state_.w; const auto& act = state_.active;
+  const Vec3* x = s.x; const Vec3* v = s.v; const Vec3* w = s.w; const auto& act = state_.active;
   const auto& rad = props_.radius; const auto& mass = props_.mass; const auto& mat = props_.material;
   OverlapMax best;
-  std::size_t touching = 0;
+  std::size_t touching = 0, shortened = 0;
 #pragma omp parallel if (np >= kParallelMin)
   {
     OverlapMax mine;
-    std::size_t my_touching = 0;
+    std::size_t my_touching = 0, my_shortened = 0;
 #pragma omp for schedule(static)
     for (std::size_t p = 0; p < np; ++p) {
       const std::uint32_t i = pairs_.first[p], j = pairs_.second[p];
@@ -128,7 +129,7 @@ void DemSystem::pair_loop(double h) {
       const double dist2 = norm2(d);
       if (!act[i] || !act[j] || dist2 >= rsum * rsum) {
         out_.pair_force[p] = {}; out_.pair_history[p] = {}; out_.pair_energy[p] = 0;
-        out_.pair_damping[p] = {}; out_.pair_slip[p] = 0;
+        out_.pair_damping[p] = {}; out_.pair_slip[p] = 0; out_.pair_slip_power[p] = 0; out_.pair_rate[p] = {};
         if constexpr (Rot) {
           out_.pair_torque_i[p] = {}; out_.pair_torque_j[p] = {};
           out_.pair_damping_torque_i[p] = {}; out_.pair_damping_torque_j[p] = {};
@@ -152,12 +153,15 @@ void DemSystem::pair_loop(double h) {
       g.v_n = dot(g.v_rel, g.n);
       g.v_t = g.v_rel - g.v_n * g.n;
       const PairParams& pp = table_.params[table_.lookup(mat[i], mat[j])];
-      const ContactResult r = evaluate_contact<Law, Rot>(pp, g, pair_hist_[p], h);
+      const ContactResult r = evaluate_contact<Law, Rot>(pp, g, s.pair_hist[p], h);
       out_.pair_force[p] = r.force;
       out_.pair_history[p] = r.history;
       out_.pair_energy[p] = r.energy;
       out_.pair_damping[p] = r.damping_force;
       out_.pair_slip[p] = r.slip_loss;
+      out_.pair_slip_power[p] = r.slip_power;
+      out_.pair_rate[p] = g.v_t;
+      my_shortened += r.shortened;
       if constexpr (Rot) {
         out_.pair_torque_i[p] = r.torque_i; out_.pair_torque_j[p] = r.torque_j;
         out_.pair_damping_torque_i[p] = r.damping_torque_i; out_.pair_damping_torque_j[p] = r.damping_torque_j;
@@ -169,24 +173,26 @@ void DemSystem::pair_loop(double h) {
     {
       best.take(mine.ratio, mine.particle);
       touching += my_touching;
+      shortened += my_shortened;
     }
   }
   out_.max_overlap_ratio = best.ratio;
   out_.max_overlap_particle = best.particle;
   out_.touching = touching;
+  out_.shortened = shortened;
 }
 
 template <class Law, bool Rot>
-void DemSystem::wall_loop(double h) {
+void DemSystem::wall_loop(const StateView& s, double h) {
   const std::size_t nw = wall_pairs_.size();
-  const auto& x = state_.x; const auto& v = state_.v; const auto& w = state_.w; const auto& act = state_.active;
+  const Vec3* x = s.x; const Vec3* v = s.v; const Vec3* w = s.w; const auto& act = state_.active;
   const auto& rad = props_.radius; const auto& mass = props_.mass; const auto& mat = props_.material;
   OverlapMax best{out_.max_overlap_ratio, out_.max_overlap_particle};
-  std::size_t touching = 0;
+  std::size_t touching = 0, shortened = 0;
 #pragma omp parallel if (nw >= kParallelMin)
   {
     OverlapMax mine;
-    std::size_t my_touching = 0;
+    std::size_t my_touching = 0, my_shortened = 0;
 #pragma omp for schedule(static)
     for (std::size_t q = 0; q < nw; ++q) {
       const std::uint32_t i = wall_pairs_.first[q];
@@ -194,7 +200,7 @@ void DemSystem::wall_loop(double h) {
       const double dist = dot(x[i] - wall.point, wall.normal);
       if (!act[i] || dist >= rad[i]) {
         out_.wall_force[q] = {}; out_.wall_history[q] = {}; out_.wall_energy[q] = 0;
-        out_.wall_damping[q] = {}; out_.wall_slip[q] = 0;
+        out_.wall_damping[q] = {}; out_.wall_slip[q] = 0; out_.wall_slip_power[q] = 0; out_.wall_rate[q] = {};
         if constexpr (Rot) { out_.wall_torque[q] = {}; out_.wall_damping_torque[q] = {}; }
         continue;
       }
@@ -213,12 +219,15 @@ void DemSystem::wall_loop(double h) {
       g.v_n = dot(g.v_rel, g.n);
       g.v_t = g.v_rel - g.v_n * g.n;
       const PairParams& pp = table_.params[table_.lookup(mat[i], wall.material)];
-      const ContactResult r = evaluate_contact<Law, Rot>(pp, g, wall_hist_[q], h);
+      const ContactResult r = evaluate_contact<Law, Rot>(pp, g, s.wall_hist[q], h);
       out_.wall_force[q] = r.force;
       out_.wall_history[q] = r.history;
       out_.wall_energy[q] = r.energy;
       out_.wall_damping[q] = r.damping_force;
       out_.wall_slip[q] = r.slip_loss;
+      out_.wall_slip_power[q] = r.slip_power;
+      out_.wall_rate[q] = g.v_t;
+      my_shortened += r.shortened;
       if constexpr (Rot) { out_.wall_torque[q] = r.torque_i; out_.wall_damping_torque[q] = r.damping_torque_i; }
       const double ratio = g.overlap / rad[i];
       if (ratio > mine.ratio) mine.take(ratio, i);
@@ -227,21 +236,23 @@ void DemSystem::wall_loop(double h) {
     {
       best.take(mine.ratio, mine.particle);
       touching += my_touching;
+      shortened += my_shortened;
     }
   }
   out_.max_overlap_ratio = best.ratio;
   out_.max_overlap_particle = best.particle;
   out_.touching += touching;
+  out_.shortened += shortened;
 }
 
-void DemSystem::reduce() {
+void DemSystem::reduce(const StateView& sv) {
   const std::size_t n = state_.size();
   const Vec3 g = scene_.simulator.external_acceleration;
   const bool rot = rotation_;
 #pragma omp parallel for schedule(static) if (n >= kParallelMin)
   for (std::size_t k = 0; k < n; ++k) {
     Vec3 f{}, m{}, fd{}, md{};
-    double slip = 0;
+    double slip = 0, slip_power = 0;
     if (state_.active[k]) {
       f = props_.mass[k] * g;
       for (std::uint32_t p = first_offsets_[k]; p < first_offsets_[k + 1]; ++p) {
@@ -249,6 +260,7 @@ void DemSystem::reduce() {
         fd += out_.pair_damping[p];
         if (rot) { m += out_.pair_torque_i[p]; md += out_.pair_damping_torque_i[p]; }
         slip += 0.5 * out_.pair_slip[p];
+        slip_power += 0.5 * out_.pair_slip_power[p];
       }
       for (std::uint32_t s = second_offsets_[k]; s < second_offsets_[k + 1]; ++s) {
         const std::uint32_t p = second_index_[s];
@@ -256,33 +268,42 @@ void DemSystem::reduce() {
         fd -= out_.pair_damping[p];
         if (rot) { m += out_.pair_torque_j[p]; md += out_.pair_damping_torque_j[p]; }
         slip += 0.5 * out_.pair_slip[p];
+        slip_power += 0.5 * out_.pair_slip_power[p];
       }
       for (std::uint32_t q = wall_offsets_[k]; q < wall_offsets_[k + 1]; ++q) {
         f += out_.wall_force[q];
         fd += out_.wall_damping[q];
         if (rot) { m += out_.wall_torque[q]; md += out_.wall_damping_torque[q]; }
         slip += out_.wall_slip[q];
+        slip_power += out_.wall_slip_power[q];
       }
     }
     out_.force[k] = f;
     out_.damping_force[k] = fd;
     if (rot) { out_.torque[k] = m; out_.damping_torque[k] = md; }
     out_.slip[k] = slip;
+    out_.power[k] = slip_power - dot(fd, sv.v[k]) - (rot ? dot(md, sv.w[k]) : 0.0);
   }
 }
 
-void DemSystem::compute_forces(double h) {
+StateView DemSystem::view() const {
+  return {state_.x.data(), state_.v.data(), rotation_ ? state_.w.data() : nullptr, pair_hist_.data(), wall_hist_.data()};
+}
+
+void DemSystem::compute_forces(double h) { compute_forces(view(), h); }
+
+void DemSystem::compute_forces(const StateView& s, double h) {
   if (mixed_models_) {
-    if (rotation_) { pair_loop<MixedNormal, true>(h); wall_loop<MixedNormal, true>(h); }
-    else { pair_loop<MixedNormal, false>(h); wall_loop<MixedNormal, false>(h); }
+    if (rotation_) { pair_loop<MixedNormal, true>(s, h); wall_loop<MixedNormal, true>(s, h); }
+    else { pair_loop<MixedNormal, false>(s, h); wall_loop<MixedNormal, false>(s, h); }
   } else if (table_.any_model(ContactModel::Linear)) {
-    if (rotation_) { pair_loop<LinearNormal, true>(h); wall_loop<LinearNormal, true>(h); }
-    else { pair_loop<LinearNormal, false>(h); wall_loop<LinearNormal, false>(h); }
+    if (rotation_) { pair_loop<LinearNormal, true>(s, h); wall_loop<LinearNormal, true>(s, h); }
+    else { pair_loop<LinearNormal, false>(s, h); wall_loop<LinearNormal, false>(s, h); }
   } else {
-    if (rotation_) { pair_loop<HertzNormal, true>(h); wall_loop<HertzNormal, true>(h); }
-    else { pair_loop<HertzNormal, false>(h); wall_loop<HertzNormal, false>(h); }
+    if (rotation_) { pair_loop<HertzNormal, true>(s, h); wall_loop<HertzNormal, true>(s, h); }
+    else { pair_loop<HertzNormal, false>(s, h); wall_loop<HertzNormal, false>(s, h); }
   }
-  reduce();
+  reduce(s);
 }
 
 void DemSystem::commit_history() {

@@ -27,16 +27,28 @@ struct Energies {
   double mechanical() const { return kinetic_translational + kinetic_rotational + elastic; }
 };
 
+// The dynamic state a force evaluation reads: the system's own arrays (velocity Verlet) or an RK stage's.
+struct StateView {
+  const Vec3* x;
+  const Vec3* v;
+  const Vec3* w;          // null without rotation
+  const Vec3* pair_hist;  // committed (or stage) tangential histories, one per candidate pair
+  const Vec3* wall_hist;
+};
+
 struct ForceOutput {
   std::vector<Vec3> force, torque;                  // per particle (torque empty without rotation)
   std::vector<Vec3> damping_force, damping_torque;  // their dissipative (viscous, rolling) parts
   std::vector<double> slip;                         // per particle: J lost to Coulomb slip in this evaluation
+  std::vector<double> power;                        // per particle: dissipation rate (viscous, rolling, sliding), W
   // per candidate pair / wall pair
   std::vector<Vec3> pair_force, pair_torque_i, pair_torque_j, pair_history;
   std::vector<Vec3> pair_damping, pair_damping_torque_i, pair_damping_torque_j;
-  std::vector<double> pair_energy, pair_slip;
-  std::vector<Vec3> wall_force, wall_torque, wall_history, wall_damping, wall_damping_torque;
-  std::vector<double> wall_energy, wall_slip;
+  std::vector<double> pair_energy, pair_slip, pair_slip_power;
+  std::vector<Vec3> pair_rate;  // d(history)/dt = v_t, the RK formulation's rate of the history
+  std::vector<Vec3> wall_force, wall_torque, wall_history, wall_damping, wall_damping_torque, wall_rate;
+  std::vector<double> wall_energy, wall_slip, wall_slip_power;
+  std::size_t shortened = 0;     // springs shortened by the Coulomb limit in this evaluation
   double max_overlap_ratio = 0;  // max overlap / smaller radius
   std::int64_t max_overlap_particle = -1;
   std::size_t touching = 0;      // contacts with positive overlap (particle and wall)
@@ -64,6 +76,12 @@ class DemSystem {
   // Forces and torques at the current state; `h` is the time over which the tangential history is advanced
   // with the current relative velocity (the step for velocity Verlet; 0 for an RK stage).
   void compute_forces(double h);
+  // The same evaluation on another state (an RK stage); active flags and lists are the system's.
+  void compute_forces(const StateView& s, double h);
+  StateView view() const;
+  // Committed tangential histories (aligned with pairs() and wall_pairs()).
+  std::vector<Vec3>& pair_history() { return pair_hist_; }
+  std::vector<Vec3>& wall_history() { return wall_hist_; }
   // Makes the histories computed by the last compute_forces() the committed ones.
   void commit_history();
   // Deactivates particles whose centre left the simulation domain; returns how many did.
@@ -76,9 +94,9 @@ class DemSystem {
   std::vector<double>& dissipated() { return dissipated_; }
 
  private:
-  template <class Law, bool Rot> void pair_loop(double h);
-  template <class Law, bool Rot> void wall_loop(double h);
-  void reduce();
+  template <class Law, bool Rot> void pair_loop(const StateView& s, double h);
+  template <class Law, bool Rot> void wall_loop(const StateView& s, double h);
+  void reduce(const StateView& s);
 
   Scene scene_;
   PairTable table_;

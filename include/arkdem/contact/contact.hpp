@@ -20,7 +20,9 @@ struct ContactResult {
   Vec3 damping_force;        // dissipative part of `force` (viscous), on i
   Vec3 damping_torque_i, damping_torque_j;  // dissipative torques (tangential damping, rolling resistance)
   double dissipation_power;  // damping + rolling at the current velocities, W
-  double slip_loss;          // J, this evaluation
+  double slip_loss;          // J, this evaluation (history advanced over h)
+  double slip_power;         // W, frictional dissipation rate while sliding (RK formulation, h = 0)
+  bool shortened;            // the Coulomb limit shortened the spring
 };
 
 template <class NormalLaw, bool Rotation>
@@ -41,6 +43,8 @@ inline ContactResult evaluate_contact(const PairParams& p, const ContactGeometry
       r.history = t.history;
       r.energy += t.energy;
       r.slip_loss = t.slip_loss;
+      r.slip_power = t.slip_power;
+      r.shortened = t.shortened;
       r.dissipation_power += t.damping_power;
       r.damping_force += t.damping_force;
       r.torque_i = cross(g.arm_i, t.force);

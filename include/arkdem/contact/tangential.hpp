@@ -20,6 +20,8 @@ struct TangentialResult {
   double slip_loss;    // energy removed by the Coulomb limit in this evaluation
   double damping_power;  // -F_damp . v_t >= 0
   Vec3 damping_force;    // the viscous part of `force` (what it holds beyond the spring)
+  double slip_power;     // rate of frictional dissipation while sliding, -(spring force) . v_t (0 while sticking)
+  bool shortened;        // the Coulomb limit shortened the spring in this evaluation
 };
 
 inline TangentialResult tangential_force(const ContactGeometry& g, const Vec3& xi_old, double h, double k_t,
@@ -36,14 +38,16 @@ inline TangentialResult tangential_force(const ContactGeometry& g, const Vec3& x
   const double limit = mu * (f_normal > 0 ? f_normal : 0.0);
   const double fmag = norm(f);
   Vec3 f_visc = f_damp;
+  bool sliding = false, shortened = false;
   if (fmag > limit) {
+    sliding = true;
     // Gross sliding: the total force is the Coulomb force. The spring keeps its trial extension unless that
     // alone exceeds the limit, then it is shortened to the limit; whatever the force holds beyond the spring
     // is viscous. So the spring never stores more than 1/2 limit^2 / k_t, nor more than the relative
     // displacement put into it, and the cap cannot create energy.
     f *= (fmag > 0 ? limit / fmag : 0.0);
     const double spring = k_t * std::sqrt(norm2(xi));
-    if (spring > limit) xi *= limit / spring;
+    if (spring > limit) { xi *= limit / spring; shortened = true; }
     f_visc = f + k_t * xi;
   }
   r.force = f;
@@ -55,6 +59,8 @@ inline TangentialResult tangential_force(const ContactGeometry& g, const Vec3& x
   r.slip_loss = 0.5 * k_t * dot(xi_rot + xi, dx) - (r.energy - 0.5 * k_t * norm2(xi_rot));
   r.damping_force = f_visc;
   r.damping_power = -dot(f_visc, g.v_t);
+  r.slip_power = sliding ? dot(k_t * xi, g.v_t) : 0.0;
+  r.shortened = shortened;
   return r;
 }
 
