@@ -15,6 +15,7 @@ find_package(OpenMP REQUIRED COMPONENTS CXX)
 find_package(HDF5 REQUIRED COMPONENTS C)
 find_package(nlohmann_json 3.10 REQUIRED)
 find_package(CLI11 REQUIRED)
+find_package(SUNDIALS 6.4 REQUIRED COMPONENTS arkode nvecserial)
 
 # The default scene is embedded in the binary so the main job needs no file.
 file(READ ${CMAKE_CURRENT_SOURCE_DIR}/scenes/default.json ARKDEM_DEFAULT_SCENE)
@@ -28,6 +29,10 @@ add_library(arkdem_lib
   src/neighbor/cell_grid.cpp
   src/rhs.cpp
   src/integrators/verlet.cpp
+  src/integrators/factory.cpp
+  src/integrators/methods.cpp
+  src/integrators/nvector_dem.cpp
+  src/integrators/arkode_erk.cpp
   src/timestep.cpp
   src/simulator.cpp
   src/io/result_writer.cpp
@@ -37,7 +42,8 @@ set_target_properties(arkdem_lib PROPERTIES OUTPUT_NAME arkdem)
 target_include_directories(arkdem_lib PUBLIC
   $<BUILD_INTERFACE:${CMAKE_CURRENT_SOURCE_DIR}/include>
   $<BUILD_INTERFACE:${CMAKE_CURRENT_BINARY_DIR}/generated>)
-target_link_libraries(arkdem_lib PUBLIC OpenMP::OpenMP_CXX nlohmann_json::nlohmann_json PRIVATE hdf5::hdf5)
+target_link_libraries(arkdem_lib PUBLIC OpenMP::OpenMP_CXX nlohmann_json::nlohmann_json SUNDIALS::arkode SUNDIALS::nvecserial
+                                  PRIVATE hdf5::hdf5)
 target_compile_options(arkdem_lib PRIVATE -Wall -Wextra -fno-math-errno)
 if(ARKDEM_NATIVE)
   target_compile_options(arkdem_lib PRIVATE -march=native)

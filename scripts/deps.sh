@@ -1,7 +1,7 @@
 #!/usr/bin/env bash
 # Installs the Debian 12 packages arkdem needs (only the missing ones), through sudo when not root.
 set -euo pipefail
-packages=(g++ cmake make pkg-config libhdf5-dev nlohmann-json3-dev libcli11-dev libgtest-dev libgmock-dev
+packages=(g++ cmake make pkg-config libsundials-dev libhdf5-dev nlohmann-json3-dev libcli11-dev libgtest-dev libgmock-dev
           python3-numpy python3-h5py python3-matplotlib)
 missing=()
 for p in "${packages[@]}"; do

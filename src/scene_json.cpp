@@ -10,17 +10,10 @@
 #include <set>
 #include <sstream>
 
+#include "arkdem/integrators/methods.hpp"
 #include "arkdem/timestep.hpp"
 
 namespace arkdem {
-
-const char* to_string(IntegratorKind k) { return k == IntegratorKind::Verlet ? "verlet" : "leapfrog"; }
-
-std::optional<IntegratorKind> integrator_from_string(const std::string& s) {
-  if (s == "verlet") return IntegratorKind::Verlet;
-  if (s == "leapfrog") return IntegratorKind::Leapfrog;
-  return std::nullopt;
-}
 
 namespace {
 
@@ -381,14 +374,19 @@ struct Parser {
     }
     if (s.has("save_collisions") && s["save_collisions"].boolean())
       s["save_collisions"].fail("collision saving is not implemented in this version of arkdem");
-    if (s.has("integrator")) {
-      const std::string name = s["integrator"].one_of({"verlet", "leapfrog"});
-      st.integrator = *integrator_from_string(name);
-    }
+    if (s.has("integrator")) integrator(s["integrator"]);
     if (!integrator_override.empty()) {
-      auto k = integrator_from_string(integrator_override);
-      if (!k) throw SceneError("--integrator: '" + integrator_override + "' is not one of 'verlet', 'leapfrog'");
-      st.integrator = *k;
+      const auto names = all_method_names();
+      if (std::find(names.begin(), names.end(), integrator_override) == names.end())
+        throw SceneError("--integrator: '" + integrator_override + "' is not a method (did you mean '" +
+                         nearest(integrator_override, names) + "'? 'arkdem methods' lists them)");
+      st.integrator.name = integrator_override;
+      if (!is_arkode_method(integrator_override)) {
+        st.integrator.adaptive = false;
+      } else if (st.integrator.adaptive && !load_butcher_table(integrator_override).embedded_order) {
+        throw SceneError("--integrator: '" + integrator_override +
+                         "' has no embedded method, so it cannot run in the scene's adaptive mode");
+      }
     }
     if (s.has("instability")) {
       const Node in = s["instability"];
@@ -400,6 +398,39 @@ struct Parser {
       }
       if (in.has("energy_growth")) st.instability.energy_growth = in["energy_growth"].positive();
     }
+  }
+
+  // "integrator": "NAME" or {"name": NAME, "adaptive": {"rtol": r, "atol": a}, "min_step": s, "max_step": s,
+  //                          "nvector": "arkdem" | "serial"}
+  void integrator(const Node& n) {
+    IntegratorSettings& is = scene.simulator.integrator;
+    const auto names = all_method_names();
+    if (n.raw().is_string()) {
+      is.name = n.one_of(names);
+      return;
+    }
+    n.object({"name", "adaptive", "min_step", "max_step", "nvector"});
+    is.name = n["name"].one_of(names);
+    const bool arkode = is_arkode_method(is.name);
+    if (n.has("nvector")) {
+      if (!arkode) n["nvector"].fail("applies to arkode:* methods only");
+      is.nvector = n["nvector"].one_of({"arkdem", "serial"});
+    }
+    if (n.has("adaptive")) {
+      const Node a = n["adaptive"];
+      a.object({"rtol", "atol"});
+      if (!arkode || !load_butcher_table(is.name).embedded_order)
+        a.fail("adaptive stepping needs an ARKODE table with an embedded method ('" + is.name + "' has none)");
+      is.adaptive = true;
+      if (a.has("rtol")) is.rtol = a["rtol"].positive();
+      if (a.has("atol")) is.atol = a["atol"].positive();
+    }
+    for (const char* key : {"min_step", "max_step"}) {
+      if (!n.has(key)) continue;
+      if (!is.adaptive) n[key].fail("applies to adaptive mode only (give \"adaptive\")");
+      (std::string(key) == "min_step" ? is.min_step : is.max_step) = n[key].positive();
+    }
+    if (is.min_step && is.max_step && *is.min_step > *is.max_step) n["min_step"].fail("must not exceed max_step");
   }
 
   // Every material pair that can meet needs an interaction: particle materials among themselves and with walls.
@@ -479,7 +510,12 @@ Scene parse_scene(const std::string& json_text, const std::string& origin, const
   p.neighbor(root);
   p.simulator(root, integrator_override);
   p.finish(root);
-  if (!integrator_override.empty()) j["simulator"]["integrator"] = integrator_override;
+  if (!integrator_override.empty()) {
+    if (j["simulator"].contains("integrator") && j["simulator"]["integrator"].is_object())
+      j["simulator"]["integrator"]["name"] = integrator_override;
+    else
+      j["simulator"]["integrator"] = integrator_override;
+  }
   p.scene.source_json = j.dump(2);
   return std::move(p.scene);
 }

@@ -19,7 +19,8 @@ std::string Instability::message() const {
 }
 
 Simulator::Simulator(const Scene& scene)
-    : sys_(scene), integrator_(make_integrator(to_string(scene.simulator.integrator))), dt_(scene.simulator.simulation_step) {
+    : sys_(scene), dt_(scene.simulator.simulation_step) {
+  integrator_ = make_integrator(scene.simulator.integrator, sys_, dt_);
   const double end = scene.simulator.end_time;
   const double q = end / dt_;
   n_total_ = static_cast<std::uint64_t>(std::ceil(q - 1e-9 * std::max(1.0, q)));
@@ -33,7 +34,12 @@ double Simulator::time() const {
 std::optional<Instability> Simulator::step() {
   const double t_next = (n_ + 1 >= n_total_) ? sys_.scene().simulator.end_time : static_cast<double>(n_ + 1) * dt_;
   const double h = t_next - time();
-  integrator_->step(sys_, h);
+  try {
+    integrator_->step(sys_, h);
+  } catch (const IntegratorFailure& e) {
+    ++n_;
+    return Instability{time(), -1, e.what()};
+  }
   ++n_;
   // Non-finite values: the lowest-numbered offending particle.
   const State& s = sys_.state();
@@ -144,6 +150,8 @@ RunSummary Simulator::run(ResultWriter* writer, const RunOptions& opts) {
   r.steps = n_;
   r.final_time = time();
   r.neighbor_rebuilds = sys_.rebuilds();
+  r.rhs_evaluations = integrator_->force_evaluations();
+  r.rejected_steps = integrator_->rejected_steps();
   if (writer) writer->finish(r);
   return r;
 }

@@ -12,7 +12,7 @@
 #include <omp.h>
 
 #include "arkdem/default_scene.hpp"
-#include "arkdem/integrators/integrator.hpp"
+#include "arkdem/integrators/methods.hpp"
 #include "arkdem/scene_json.hpp"
 #include "arkdem/simulator.hpp"
 #include "arkdem/timestep.hpp"
@@ -41,7 +41,7 @@ int cmd_run(const std::string& scene_path, const std::string& out, const std::st
   }
   if (threads > 0) omp_set_num_threads(threads);
   arkdem::Simulator sim(scene);
-  arkdem::ResultWriter writer(out, sim.system(), arkdem::to_string(scene.simulator.integrator), sim.step_size());
+  arkdem::ResultWriter writer(out, sim.system(), scene.simulator.integrator.name, sim.step_size());
   std::signal(SIGINT, on_signal);
   std::signal(SIGTERM, on_signal);
   arkdem::RunOptions opts;
@@ -49,9 +49,9 @@ int cmd_run(const std::string& scene_path, const std::string& out, const std::st
   opts.stop = &g_stop;
   const auto& sys = sim.system();
   if (!quiet) {
-    std::printf("arkdem %s: %zu particles, %zu walls, %s, dt = %.4e s, %llu steps to t = %.4e s, %d thread(s)\n",
-                arkdem::kVersion, sys.state().size(), scene.walls.size(),
-                arkdem::to_string(scene.simulator.integrator), sim.step_size(),
+    std::printf("arkdem %s: %zu particles, %zu walls, %s%s, dt = %.4e s, %llu steps to t = %.4e s, %d thread(s)\n",
+                arkdem::kVersion, sys.state().size(), scene.walls.size(), scene.simulator.integrator.name.c_str(),
+                scene.simulator.integrator.adaptive ? " (adaptive)" : "", sim.step_size(),
                 static_cast<unsigned long long>(sim.total_steps()), scene.simulator.end_time, omp_get_max_threads());
     std::fflush(stdout);
   }
@@ -64,8 +64,10 @@ int cmd_run(const std::string& scene_path, const std::string& out, const std::st
                 r.wall_time > 0 ? r.steps * double(sys.state().size()) / r.wall_time : 0.0);
     std::size_t active = 0;
     for (auto a : sys.state().active) active += a;
-    std::printf("active particles: %zu of %zu  contacts at end: %zu  neighbour rebuilds: %llu\n", active,
-                sys.state().size(), sys.forces().touching, static_cast<unsigned long long>(r.neighbor_rebuilds));
+    std::printf("active particles: %zu of %zu  contacts at end: %zu  neighbour rebuilds: %llu  force evaluations: %llu"
+                "  rejected steps: %llu\n", active, sys.state().size(), sys.forces().touching,
+                static_cast<unsigned long long>(r.neighbor_rebuilds), static_cast<unsigned long long>(r.rhs_evaluations),
+                static_cast<unsigned long long>(r.rejected_steps));
     std::printf("energy [J]: kinetic %.6e  rotational %.6e  elastic %.6e  dissipated %.6e  external work %.6e\n",
                 e.kinetic_translational, e.kinetic_rotational, e.elastic, e.dissipated, e.external_work);
     std::printf("result: %s (%zu time points)\n", out.c_str(), writer.saved());
@@ -98,10 +100,26 @@ int cmd_timestep(const std::string& scene_path, bool as_json) {
   return 0;
 }
 
-int cmd_methods() {
-  std::printf("%-10s %-6s %-16s %s\n", "name", "order", "forces per step", "description");
-  for (const auto& m : arkdem::builtin_methods())
-    std::printf("%-10s %-6d %-16d %s\n", m.name.c_str(), m.order, m.force_evaluations_per_step, m.description.c_str());
+int cmd_methods(bool as_json) {
+  const auto all = arkdem::describe_methods();
+  if (as_json) {
+    nlohmann::json j = nlohmann::json::array();
+    for (const auto& m : all)
+      j.push_back({{"name", m.name}, {"stages", m.stages}, {"order", m.order}, {"embedded_order", m.embedded_order},
+                   {"fsal", m.fsal}, {"imaginary_axis_bound", m.bounds.imaginary},
+                   {"negative_real_axis_bound", m.bounds.negative_real}, {"note", m.note}});
+    std::cout << j.dump(2) << "\n";
+    return 0;
+  }
+  std::printf("%-30s %6s %5s %5s %5s %10s %10s %10s  %s\n", "method", "stages", "order", "emb.", "FSAL",
+              "imag.axis", "real.axis", "imag/stage", "note");
+  for (const auto& m : all)
+    std::printf("%-30s %6d %5d %5s %5s %10.4f %10.4f %10.4f  %s\n", m.name.c_str(), m.stages, m.order,
+                m.embedded_order ? std::to_string(m.embedded_order).c_str() : "-", m.fsal ? "yes" : "no",
+                m.bounds.imaginary, m.bounds.negative_real, m.bounds.imaginary / m.stages, m.note.c_str());
+  std::printf("\nBounds: largest h*w (undamped oscillation, imaginary axis) and h*lambda (pure damping, negative real\n"
+              "axis) with |R| <= 1, computed from each method's stability polynomial (Verlet: its one-step map).\n"
+              "imag/stage: the imaginary bound per force evaluation. 0 = unstable for every step.\n");
   return 0;
 }
 
@@ -119,7 +137,7 @@ int main(int argc, char** argv) {
   auto* run = app.add_subcommand("run", "Run a scene and write an HDF5 result file");
   run->add_option("scene", scene_path, "Scene file (JSON), or 'default' for the embedded default scene")->required();
   run->add_option("-o,--output", out, "Result file (HDF5)")->required();
-  run->add_option("--integrator", integrator, "Override simulator.integrator (verlet, leapfrog)");
+  run->add_option("--integrator", integrator, "Override simulator.integrator (verlet, leapfrog, arkode:TABLE; see 'methods')");
   run->add_option("--threads", threads, "OpenMP threads (default: OMP_NUM_THREADS or all cores)")->check(CLI::PositiveNumber);
   run->add_flag("--quiet", quiet, "Print nothing unless the run fails");
   run->add_flag("--overwrite", overwrite, "Replace an existing result file");
@@ -128,7 +146,8 @@ int main(int argc, char** argv) {
   ts->add_option("scene", scene_path, "Scene file (JSON), or 'default'")->required();
   ts->add_flag("--json", as_json, "Print one JSON object");
 
-  auto* me = app.add_subcommand("methods", "List the integrators");
+  auto* me = app.add_subcommand("methods", "List the integrators with order, stages and stability bounds");
+  me->add_flag("--json", as_json, "Print one JSON array");
 
   try {
     app.parse(argc, argv);
@@ -138,7 +157,7 @@ int main(int argc, char** argv) {
   try {
     if (*run) return cmd_run(scene_path, out, integrator, threads, quiet, overwrite);
     if (*ts) return cmd_timestep(scene_path, as_json);
-    if (*me) return cmd_methods();
+    if (*me) return cmd_methods(as_json);
   } catch (const arkdem::SceneError& e) {
     std::cerr << "error: " << e.what() << "\n";
     return 2;

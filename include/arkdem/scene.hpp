@@ -53,7 +53,14 @@ struct Domain {
   }
 };
 
-enum class IntegratorKind { Verlet, Leapfrog };
+// "verlet", "leapfrog" or "arkode:TABLE" (docs/scene-format.md); adaptive only for embedded ARKODE tables.
+struct IntegratorSettings {
+  std::string name = "verlet";
+  bool adaptive = false;
+  double rtol = 1e-6, atol = 1e-9;
+  std::optional<double> min_step, max_step;  // adaptive mode
+  std::string nvector = "arkdem";            // "arkdem" (the project's vector) or "serial" (Debian's, for comparison)
+};
 
 struct InstabilityLimits {
   double max_overlap_fraction = 0.25;  // overlap / smaller radius beyond which a run is declared unstable
@@ -68,7 +75,7 @@ struct SimulatorSettings {
   Vec3 external_acceleration;
   std::optional<Domain> domain;
   bool save_collisions = false;
-  IntegratorKind integrator = IntegratorKind::Verlet;
+  IntegratorSettings integrator;
   std::optional<double> neighbor_skin;  // m; default 0.5 x smallest radius
   InstabilityLimits instability;
 };
@@ -85,7 +92,5 @@ struct Scene {
   std::string material_name(int m) const { return m == kRigidMaterial ? "rigid" : materials.at(m).name; }
 };
 
-const char* to_string(IntegratorKind k);
-std::optional<IntegratorKind> integrator_from_string(const std::string& s);
 
 }  // namespace arkdem

@@ -47,8 +47,8 @@ class Simulator {
 
  private:
   DemSystem sys_;
-  std::unique_ptr<Integrator> integrator_;
   double dt_;
+  std::unique_ptr<Integrator> integrator_;
   std::uint64_t n_ = 0, n_total_ = 0;
 };
 

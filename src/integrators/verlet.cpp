@@ -1,6 +1,5 @@
 #include "arkdem/integrators/verlet.hpp"
 
-#include <stdexcept>
 
 #include "arkdem/rhs.hpp"
 
@@ -49,34 +48,15 @@ void new_forces(DemSystem& sys, double dt) {
 void VelocityVerlet::step(DemSystem& sys, double dt) {
   kick(sys, 0.5 * dt, dt);
   new_forces(sys, dt);
+  ++evaluations_;
   kick(sys, 0.5 * dt, 0.0);
-}
-
-const MethodInfo& VelocityVerlet::info() const {
-  static const MethodInfo m{"verlet", 2, 1, "velocity Verlet (kick-drift-kick), the default"};
-  return m;
 }
 
 void Leapfrog::step(DemSystem& sys, double dt) {
   kick(sys, started_ ? dt : 0.5 * dt, dt);
   started_ = true;
   new_forces(sys, dt);
-}
-
-const MethodInfo& Leapfrog::info() const {
-  static const MethodInfo m{"leapfrog", 2, 1, "MUSEN's leapfrog: initial half kick, then v += a dt; x += v dt (v lags x by dt/2)"};
-  return m;
-}
-
-const std::vector<MethodInfo>& builtin_methods() {
-  static const std::vector<MethodInfo> all{VelocityVerlet().info(), Leapfrog().info()};
-  return all;
-}
-
-std::unique_ptr<Integrator> make_integrator(const std::string& name) {
-  if (name == "verlet") return std::make_unique<VelocityVerlet>();
-  if (name == "leapfrog") return std::make_unique<Leapfrog>();
-  throw std::invalid_argument("unknown integrator '" + name + "'");
+  ++evaluations_;
 }
 
 }  // namespace arkdem

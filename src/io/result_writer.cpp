@@ -213,6 +213,8 @@ void ResultWriter::finish(const RunSummary& r) {
   write_scalar_dataset<double>(g, "wall_time", H5T_NATIVE_DOUBLE, r.wall_time);
   write_scalar_dataset<double>(g, "final_time", H5T_NATIVE_DOUBLE, r.final_time);
   write_scalar_dataset<long long>(g, "neighbor_rebuilds", H5T_NATIVE_LLONG, static_cast<long long>(r.neighbor_rebuilds));
+  write_scalar_dataset<long long>(g, "rhs_evaluations", H5T_NATIVE_LLONG, static_cast<long long>(r.rhs_evaluations));
+  write_scalar_dataset<long long>(g, "rejected_steps", H5T_NATIVE_LLONG, static_cast<long long>(r.rejected_steps));
   H5Gclose(g);
   m.close();
   std::error_code ec;

@@ -2,6 +2,8 @@
 #include <gtest/gtest.h>
 #include <hdf5.h>
 
+#include <unistd.h>
+
 #include <filesystem>
 
 #include "arkdem/simulator.hpp"
@@ -11,6 +13,11 @@ using namespace arkdem;
 using namespace arkdem::test;
 
 namespace {
+// Unique per process: the suite runs at 1 and 2 threads in parallel.
+std::string temp_file(const std::string& name) {
+  return (std::filesystem::temp_directory_path() / (std::to_string(getpid()) + "_" + name)).string();
+}
+
 std::vector<hsize_t> dims_of(hid_t f, const char* name) {
   const hid_t d = H5Dopen2(f, name, H5P_DEFAULT);
   EXPECT_GE(d, 0) << name;
@@ -62,7 +69,7 @@ Scene two_particles(double dt, double save, double end) {
 }  // namespace
 
 TEST(Results, LayoutAndSaveTimes) {
-  const auto path = (std::filesystem::temp_directory_path() / "arkdem_test_results.h5").string();
+  const auto path = temp_file("arkdem_test_results.h5");
   std::filesystem::remove(path);
   Simulator sim(two_particles(1e-6, 1e-4, 1e-2));
   {
@@ -100,7 +107,7 @@ TEST(Results, LayoutAndSaveTimes) {
 
 TEST(Results, SavingStepNotAMultipleOfTheStep) {
   // Saves fall on the first step at or after each multiple of the saving step, and always at the end time.
-  const auto path = (std::filesystem::temp_directory_path() / "arkdem_test_results2.h5").string();
+  const auto path = temp_file("arkdem_test_results2.h5");
   std::filesystem::remove(path);
   Simulator sim(two_particles(3e-6, 1e-4, 1.05e-3));
   {
@@ -120,7 +127,7 @@ TEST(Results, SavingStepNotAMultipleOfTheStep) {
 }
 
 TEST(Results, AbandonedWriterLeavesNoFile) {
-  const auto path = (std::filesystem::temp_directory_path() / "arkdem_test_results3.h5").string();
+  const auto path = temp_file("arkdem_test_results3.h5");
   std::filesystem::remove(path);
   Simulator sim(two_particles(1e-6, 1e-4, 1e-3));
   {

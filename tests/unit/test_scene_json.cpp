@@ -82,7 +82,7 @@ TEST(SceneJson, EmbeddedDefaultSceneAndShippedExamplesParse) {
 
 TEST(SceneJson, IntegratorOverrideIsRecordedInTheSceneAsRun) {
   const Scene s = parse_scene(lattice_scene("sc", 2.2e-3).dump(), "x", "leapfrog");
-  EXPECT_EQ(s.simulator.integrator, IntegratorKind::Leapfrog);
+  EXPECT_EQ(s.simulator.integrator.name, "leapfrog");
   EXPECT_EQ(json::parse(s.source_json)["simulator"]["integrator"], "leapfrog");
   EXPECT_THROW(parse_scene(lattice_scene("sc", 2.2e-3).dump(), "x", "rk4"), SceneError);
 }

@@ -1,32 +1,39 @@
-// The integrator interface: a thin driver that advances a DemSystem by one step. The simulator loop
+// The integrator interface: a thin driver that advances a DemSystem by one step of the simulator loop. The loop
 // (saving, end time, domain, instability checks) is the same for every integrator.
 #pragma once
+#include <cstdint>
 #include <memory>
+#include <stdexcept>
 #include <string>
-#include <vector>
+
+#include "arkdem/scene.hpp"
 
 namespace arkdem {
 
 class DemSystem;
 
-struct MethodInfo {
-  std::string name;
-  int order;
-  int force_evaluations_per_step;
-  std::string description;
+// Thrown by an integrator (outside any C callback) when it cannot complete a step; the simulator reports it as an
+// instability with this message.
+class IntegratorFailure : public std::runtime_error {
+ public:
+  using std::runtime_error::runtime_error;
 };
 
 class Integrator {
  public:
   virtual ~Integrator() = default;
-  // Advances the system from t to t + dt. Forces of the current state are valid on entry and on exit.
+  // Advances the system from t to t + dt. On return the state, the committed histories and the force output
+  // describe t + dt (forces of the final state, as the instability checks and energies need).
   virtual void step(DemSystem& sys, double dt) = 0;
-  virtual const MethodInfo& info() const = 0;
+  virtual std::string name() const = 0;
   // Velocities held by the state are at t (false for leapfrog: they lag half a step).
   virtual bool velocities_synchronous() const { return true; }
+  // Force (right-hand-side) evaluations actually computed so far, and rejected steps (adaptive ARKODE).
+  virtual std::uint64_t force_evaluations() const = 0;
+  virtual std::uint64_t rejected_steps() const { return 0; }
 };
 
-std::unique_ptr<Integrator> make_integrator(const std::string& name);
-const std::vector<MethodInfo>& builtin_methods();
+// Builds the integrator named in `settings` for `sys` (whose forces of the initial state are computed).
+std::unique_ptr<Integrator> make_integrator(const IntegratorSettings& settings, DemSystem& sys, double dt);
 
 }  // namespace arkdem

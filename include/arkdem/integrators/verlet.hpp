@@ -8,17 +8,23 @@ namespace arkdem {
 class VelocityVerlet final : public Integrator {
  public:
   void step(DemSystem& sys, double dt) override;
-  const MethodInfo& info() const override;
+  std::string name() const override { return "verlet"; }
+  std::uint64_t force_evaluations() const override { return evaluations_; }
+
+ private:
+  std::uint64_t evaluations_ = 1;  // the initial one, done by DemSystem
 };
 
 class Leapfrog final : public Integrator {
  public:
   void step(DemSystem& sys, double dt) override;
-  const MethodInfo& info() const override;
+  std::string name() const override { return "leapfrog"; }
   bool velocities_synchronous() const override { return false; }
+  std::uint64_t force_evaluations() const override { return evaluations_; }
 
  private:
   bool started_ = false;
+  std::uint64_t evaluations_ = 1;
 };
 
 }  // namespace arkdem

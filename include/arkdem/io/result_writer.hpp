@@ -16,6 +16,8 @@ struct RunSummary {
   double wall_time = 0;   // seconds in the stepping loop, set-up and writing excluded
   double final_time = 0;  // simulated time reached
   std::uint64_t neighbor_rebuilds = 0;
+  std::uint64_t rhs_evaluations = 0;  // force evaluations actually computed (the cost)
+  std::uint64_t rejected_steps = 0;   // adaptive ARKODE
 };
 
 class ResultWriter {

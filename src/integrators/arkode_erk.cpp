@@ -1,0 +1,263 @@
+#include "arkdem/integrators/arkode_erk.hpp"
+
+#include <arkode/arkode_erkstep.h>
+#include <nvector/nvector_serial.h>
+
+#include <cmath>
+#include <cstring>
+#include <string>
+
+#include "arkdem/integrators/nvector_dem.hpp"
+
+namespace arkdem {
+
+namespace {
+void check_flag(int flag, const char* what) {
+  if (flag < 0) {
+    const char* name = ERKStepGetReturnFlagName(flag);
+    std::string msg = std::string("ARKODE ") + what + " failed: " + (name ? name : std::to_string(flag));
+    throw IntegratorFailure(msg);
+  }
+}
+}  // namespace
+
+ArkodeErk::ArkodeErk(DemSystem& sys, const IntegratorSettings& settings, double dt)
+    : sys_(sys), settings_(settings), table_(load_butcher_table(settings.name)), dt_(dt) {
+  rot_ = sys.rotation();
+  hist_ = sys.history();
+  if (SUNContext_Create(nullptr, &ctx_) != 0) throw IntegratorFailure("SUNContext_Create failed");
+  layout();
+  power_prev_ = sys.forces().power;
+  create(0.0);
+}
+
+ArkodeErk::~ArkodeErk() {
+  if (mem_) ERKStepFree(&mem_);
+  if (y_) N_VDestroy(y_);
+  if (ctx_) SUNContext_Free(&ctx_);
+}
+
+void ArkodeErk::layout() {
+  n_ = sys_.state().size();
+  np_ = hist_ ? sys_.pairs().size() : 0;
+  nw_ = hist_ ? sys_.wall_pairs().size() : 0;
+  off_v_ = 3 * n_;
+  off_w_ = 6 * n_;
+  off_ph_ = off_w_ + (rot_ ? 3 * n_ : 0);
+  off_wh_ = off_ph_ + 3 * np_;
+  length_ = off_wh_ + 3 * nw_;
+}
+
+N_Vector ArkodeErk::new_vector() const {
+  const sunindextype len = static_cast<sunindextype>(length_);
+  N_Vector v = settings_.nvector == "serial" ? N_VNew_Serial(len, ctx_) : make_dem_vector(len, ctx_);
+  if (!v) throw IntegratorFailure("cannot allocate the ARKODE state vector");
+  return v;
+}
+
+void ArkodeErk::pack(double* y) const {
+  const State& s = sys_.state();
+  std::memcpy(y, s.x.data(), sizeof(Vec3) * n_);
+  std::memcpy(y + off_v_, s.v.data(), sizeof(Vec3) * n_);
+  if (rot_) std::memcpy(y + off_w_, s.w.data(), sizeof(Vec3) * n_);
+  if (hist_) {
+    std::memcpy(y + off_ph_, sys_.pairs().size() ? const_cast<DemSystem&>(sys_).pair_history().data() : nullptr, sizeof(Vec3) * np_);
+    std::memcpy(y + off_wh_, sys_.wall_pairs().size() ? const_cast<DemSystem&>(sys_).wall_history().data() : nullptr, sizeof(Vec3) * nw_);
+  }
+}
+
+void ArkodeErk::unpack(const double* y) {
+  State& s = sys_.state();
+  std::memcpy(s.x.data(), y, sizeof(Vec3) * n_);
+  std::memcpy(s.v.data(), y + off_v_, sizeof(Vec3) * n_);
+  if (rot_) std::memcpy(s.w.data(), y + off_w_, sizeof(Vec3) * n_);
+  if (hist_) {
+    if (np_) std::memcpy(sys_.pair_history().data(), y + off_ph_, sizeof(Vec3) * np_);
+    if (nw_) std::memcpy(sys_.wall_history().data(), y + off_wh_, sizeof(Vec3) * nw_);
+  }
+}
+
+void ArkodeErk::create(double t0) {
+  y_ = new_vector();
+  pack(N_VGetArrayPointer(y_));
+  mem_ = ERKStepCreate(rhs_callback, t0, y_, ctx_);
+  if (!mem_) throw IntegratorFailure("ERKStepCreate failed");
+  check_flag(ERKStepSetUserData(mem_, this), "SetUserData");
+  std::vector<double> d = table_.d;
+  ARKodeButcherTable B = ARKodeButcherTable_Create(table_.stages, table_.order, table_.embedded_order,
+                                                   const_cast<double*>(table_.c.data()),
+                                                   const_cast<double*>(table_.A.data()),
+                                                   const_cast<double*>(table_.b.data()), d.empty() ? nullptr : d.data());
+  if (!B) throw IntegratorFailure("ARKodeButcherTable_Create failed for " + table_.name);
+  const int flag = ERKStepSetTable(mem_, B);
+  ARKodeButcherTable_Free(B);
+  check_flag(flag, "SetTable");
+  check_flag(ERKStepSetPostprocessStepFn(mem_, post_callback), "SetPostprocessStepFn");
+  check_flag(ERKStepSetMaxNumSteps(mem_, 1000000), "SetMaxNumSteps");
+  if (settings_.adaptive) {
+    check_flag(ERKStepSStolerances(mem_, settings_.rtol, settings_.atol), "SStolerances");
+    if (settings_.min_step) check_flag(ERKStepSetMinStep(mem_, *settings_.min_step), "SetMinStep");
+    if (settings_.max_step) check_flag(ERKStepSetMaxStep(mem_, *settings_.max_step), "SetMaxStep");
+    check_flag(ERKStepSetInitStep(mem_, dt_), "SetInitStep");
+  } else {
+    h_fixed_ = dt_;
+    check_flag(ERKStepSetFixedStep(mem_, dt_), "SetFixedStep");
+  }
+  t_ = t0;
+  t_prev_ = t0;
+}
+
+StateView ArkodeErk::view_of(const double* y) const {
+  const Vec3* base = reinterpret_cast<const Vec3*>(y);
+  StateView v;
+  v.x = base;
+  v.v = reinterpret_cast<const Vec3*>(y + off_v_);
+  v.w = rot_ ? reinterpret_cast<const Vec3*>(y + off_w_) : nullptr;
+  static const Vec3 none{};
+  v.pair_hist = hist_ && np_ ? reinterpret_cast<const Vec3*>(y + off_ph_) : &none;
+  v.wall_hist = hist_ && nw_ ? reinterpret_cast<const Vec3*>(y + off_wh_) : &none;
+  if (!hist_) {  // frictionless: the kernels never read history, but keep valid pointers of the right length
+    v.pair_hist = const_cast<DemSystem&>(sys_).pair_history().data();
+    v.wall_hist = const_cast<DemSystem&>(sys_).wall_history().data();
+  }
+  return v;
+}
+
+void ArkodeErk::derivative(const double* y, double* ydot) const {
+  const ForceOutput& f = sys_.forces();
+  const ParticleProps& p = sys_.props();
+  const auto& act = sys_.state().active;
+  const Vec3* v = reinterpret_cast<const Vec3*>(y + off_v_);
+  const Vec3* w = rot_ ? reinterpret_cast<const Vec3*>(y + off_w_) : nullptr;
+  Vec3* dx = reinterpret_cast<Vec3*>(ydot);
+  Vec3* dv = reinterpret_cast<Vec3*>(ydot + off_v_);
+  Vec3* dw = rot_ ? reinterpret_cast<Vec3*>(ydot + off_w_) : nullptr;
+  const std::size_t n = n_;
+#pragma omp parallel for schedule(static) if (n >= kParallelMin)
+  for (std::size_t i = 0; i < n; ++i) {
+    if (act[i]) {
+      dx[i] = v[i];
+      dv[i] = p.inv_mass[i] * f.force[i];
+      if (dw) dw[i] = p.inv_inertia[i] * f.torque[i];
+    } else {
+      dx[i] = {};
+      dv[i] = {};
+      if (dw) dw[i] = {};
+    }
+    (void)w;
+  }
+  if (hist_) {
+    if (np_) std::memcpy(ydot + off_ph_, f.pair_rate.data(), sizeof(Vec3) * np_);
+    if (nw_) std::memcpy(ydot + off_wh_, f.wall_rate.data(), sizeof(Vec3) * nw_);
+  }
+}
+
+int ArkodeErk::rhs_callback(double t, N_Vector y, N_Vector ydot, void* self) {
+  try {
+    return static_cast<ArkodeErk*>(self)->rhs(t, y, ydot);
+  } catch (...) {
+    return -1;  // no C++ exception crosses into ARKODE
+  }
+}
+
+int ArkodeErk::post_callback(double t, N_Vector y, void* self) {
+  try {
+    return static_cast<ArkodeErk*>(self)->post(t, y);
+  } catch (...) {
+    return -1;
+  }
+}
+
+int ArkodeErk::rhs(double t, N_Vector yv, N_Vector ydotv) {
+  const double* y = N_VGetArrayPointer(yv);
+  double* ydot = N_VGetArrayPointer(ydotv);
+  if (cache_valid_ && t == cache_t_ && std::memcmp(y, cache_y_.data(), sizeof(double) * length_) == 0) {
+    std::memcpy(ydot, cache_f_.data(), sizeof(double) * length_);
+    return 0;
+  }
+  sys_.compute_forces(view_of(y), 0.0);
+  ++evaluations_;
+  derivative(y, ydot);
+  const ForceOutput& f = sys_.forces();
+  for (std::size_t i = 0; i < length_; ++i)
+    if (!std::isfinite(ydot[i])) return -1;  // fatal: non-finite values
+  // Recoverable: an overlap beyond the instability bound; in adaptive mode ARKODE retries with a smaller step.
+  if (settings_.adaptive && f.max_overlap_ratio > sys_.scene().simulator.instability.max_overlap_fraction) return 1;
+  return 0;
+}
+
+int ArkodeErk::post(double t, N_Vector yv) {
+  double* y = N_VGetArrayPointer(yv);
+  sys_.compute_forces(view_of(y), 0.0);
+  ++evaluations_;
+  if (hist_) {
+    // Commit: the histories rotated into the tangent plane and limited by Coulomb.
+    const ForceOutput& f = sys_.forces();
+    if (np_) std::memcpy(y + off_ph_, f.pair_history.data(), sizeof(Vec3) * np_);
+    if (nw_) std::memcpy(y + off_wh_, f.wall_history.data(), sizeof(Vec3) * nw_);
+    if (f.shortened > 0) {  // the limit changed a spring: forces of the committed state differ
+      sys_.compute_forces(view_of(y), 0.0);
+      ++evaluations_;
+    }
+  }
+  // Dissipation: trapezoid of each particle's dissipation rate over the step.
+  const double h = t - t_prev_;
+  const std::vector<double>& p = sys_.forces().power;
+  std::vector<double>& diss = sys_.dissipated();
+  for (std::size_t i = 0; i < n_; ++i) diss[i] += 0.5 * h * (power_prev_[i] + p[i]);
+  power_prev_ = p;
+  t_prev_ = t;
+  // The next step's first stage.
+  cache_y_.assign(y, y + length_);
+  cache_f_.resize(length_);
+  derivative(y, cache_f_.data());
+  cache_t_ = t;
+  cache_valid_ = true;
+  return 0;
+}
+
+void ArkodeErk::step(DemSystem& sys, double dt) {
+  const double t_end = t_ + dt;
+  if (!settings_.adaptive && dt != h_fixed_) {
+    h_fixed_ = dt;
+    check_flag(ERKStepSetFixedStep(mem_, dt), "SetFixedStep");
+  }
+  check_flag(ERKStepSetStopTime(mem_, t_end), "SetStopTime");
+  double t_ret = t_;
+  check_flag(ERKStepEvolve(mem_, t_end, y_, &t_ret, ARK_NORMAL), "Evolve");
+  t_ = t_end;
+  unpack(N_VGetArrayPointer(y_));
+  // Between steps: the domain and the contact set. Either change invalidates the cached first stage.
+  const std::size_t left = sys.apply_domain();
+  const std::size_t rebuilds = sys.rebuilds();
+  sys.update_neighbors();
+  if (sys.rebuilds() != rebuilds) {
+    layout();
+    N_Vector y_new = new_vector();
+    pack(N_VGetArrayPointer(y_new));
+    check_flag(ERKStepResize(mem_, y_new, 1.0, t_, nullptr, nullptr), "Resize");
+    N_VDestroy(y_);
+    y_ = y_new;
+  }
+  if (left || sys.rebuilds() != rebuilds) {
+    cache_valid_ = false;
+    sys.compute_forces(sys.view(), 0.0);  // forces of the final state for the checks and energies
+    ++evaluations_;
+    power_prev_ = sys.forces().power;
+  }
+}
+
+std::uint64_t ArkodeErk::rejected_steps() const {
+  long attempts = 0, steps = 0;
+  ERKStepGetNumStepAttempts(mem_, &attempts);
+  ERKStepGetNumSteps(mem_, &steps);
+  return static_cast<std::uint64_t>(attempts - steps);
+}
+
+std::uint64_t ArkodeErk::internal_steps() const {
+  long steps = 0;
+  ERKStepGetNumSteps(mem_, &steps);
+  return static_cast<std::uint64_t>(steps);
+}
+
+}  // namespace arkdem
