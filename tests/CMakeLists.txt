@@ -11,6 +11,7 @@ add_executable(arkdem_tests
   verification/test_impacts.cpp
   verification/test_energy.cpp
   verification/test_threads.cpp
+  verification/test_arkode.cpp
 )
 target_include_directories(arkdem_tests PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})
 target_compile_definitions(arkdem_tests PRIVATE ARKDEM_SOURCE_DIR="${PROJECT_SOURCE_DIR}")

@@ -4,6 +4,7 @@
 #include <nvector/nvector_serial.h>
 
 #include <cmath>
+#include <cstdlib>
 #include <cstring>
 #include <string>
 
@@ -12,10 +13,19 @@
 namespace arkdem {
 
 namespace {
+// ARKODE's own messages go here instead of stderr; the last one is added to the failure we report.
+thread_local std::string g_last_arkode_message;
+extern "C" void arkode_error_handler(int, const char* module, const char* function, char* msg, void*) {
+  g_last_arkode_message = std::string(module ? module : "") + "::" + (function ? function : "") + ": " + (msg ? msg : "");
+}
+
 void check_flag(int flag, const char* what) {
   if (flag < 0) {
-    const char* name = ERKStepGetReturnFlagName(flag);
+    char* name = ERKStepGetReturnFlagName(flag);
     std::string msg = std::string("ARKODE ") + what + " failed: " + (name ? name : std::to_string(flag));
+    std::free(name);
+    if (!g_last_arkode_message.empty()) msg += " (" + g_last_arkode_message + ")";
+    g_last_arkode_message.clear();
     throw IntegratorFailure(msg);
   }
 }
@@ -29,6 +39,13 @@ ArkodeErk::ArkodeErk(DemSystem& sys, const IntegratorSettings& settings, double 
   layout();
   power_prev_ = sys.forces().power;
   create(0.0);
+  // The forces of the initial state (computed by DemSystem) serve the first stage of the first step.
+  const double* y = N_VGetArrayPointer(y_);
+  cache_y_.assign(y, y + length_);
+  cache_f_.resize(length_);
+  derivative(y, cache_f_.data());
+  cache_t_ = 0.0;
+  cache_valid_ = true;
 }
 
 ArkodeErk::~ArkodeErk() {
@@ -83,6 +100,7 @@ void ArkodeErk::create(double t0) {
   mem_ = ERKStepCreate(rhs_callback, t0, y_, ctx_);
   if (!mem_) throw IntegratorFailure("ERKStepCreate failed");
   check_flag(ERKStepSetUserData(mem_, this), "SetUserData");
+  check_flag(ERKStepSetErrHandlerFn(mem_, arkode_error_handler, nullptr), "SetErrHandlerFn");
   std::vector<double> d = table_.d;
   ARKodeButcherTable B = ARKodeButcherTable_Create(table_.stages, table_.order, table_.embedded_order,
                                                    const_cast<double*>(table_.c.data()),
@@ -98,7 +116,7 @@ void ArkodeErk::create(double t0) {
     check_flag(ERKStepSStolerances(mem_, settings_.rtol, settings_.atol), "SStolerances");
     if (settings_.min_step) check_flag(ERKStepSetMinStep(mem_, *settings_.min_step), "SetMinStep");
     if (settings_.max_step) check_flag(ERKStepSetMaxStep(mem_, *settings_.max_step), "SetMaxStep");
-    check_flag(ERKStepSetInitStep(mem_, dt_), "SetInitStep");
+    // The initial step is ARKODE's own estimate; internal steps never cross the simulator's step (stop time).
   } else {
     h_fixed_ = dt_;
     check_flag(ERKStepSetFixedStep(mem_, dt_), "SetFixedStep");
@@ -182,6 +200,8 @@ int ArkodeErk::rhs(double t, N_Vector yv, N_Vector ydotv) {
   for (std::size_t i = 0; i < length_; ++i)
     if (!std::isfinite(ydot[i])) return -1;  // fatal: non-finite values
   // Recoverable: an overlap beyond the instability bound; in adaptive mode ARKODE retries with a smaller step.
+  // (SUNDIALS 6.4.1's ERKStep does not retry after a positive return: it stops with ARK_UNREC_RHSFUNC_ERR, which
+  // the simulator reports as an instability. Later SUNDIALS versions retry with a smaller step.)
   if (settings_.adaptive && f.max_overlap_ratio > sys_.scene().simulator.instability.max_overlap_fraction) return 1;
   return 0;
 }
