@@ -286,11 +286,14 @@ struct Parser {
     proto.angular_velocity = g.vec3_or("angular_velocity", {});
     double amplitude = 0;
     std::uint64_t seed = 0;
+    bool sin_hash = false;
     if (g.has("random_velocity")) {
       const Node rv = g["random_velocity"];
-      rv.object({"amplitude", "seed"});
+      rv.object({"amplitude", "seed", "kind"});
       amplitude = rv["amplitude"].non_negative();
       seed = static_cast<std::uint64_t>(rv.has("seed") ? rv["seed"].integer(0) : 0);
+      if (rv.has("kind")) sin_hash = rv["kind"].one_of({"uniform", "sin_hash"}) == "sin_hash";
+      if (sin_hash && rv.has("seed")) rv["seed"].fail("the sin_hash kind takes no seed");
     }
     std::vector<Vec3> basis;
     Vec3 cell;
@@ -316,7 +319,17 @@ struct Parser {
             Particle p = proto;
             p.position = origin + Vec3{(kx + b.x) * cell.x, (ky + b.y) * cell.y, (kz + b.z) * cell.z};
             if (amplitude > 0)
-              for (int c = 0; c < 3; ++c) p.velocity[c] += amplitude * (2 * uniform() - 1);
+              for (int c = 0; c < 3; ++c) {
+                // sin_hash: the peer benchmark's deterministic field (physics-references.md), h in [0, 1).
+                double h = 0;
+                if (sin_hash) {
+                  const double q = 43758.5453 * std::sin(12.9898 * static_cast<double>(made) + 78.233 * (c + 1));
+                  h = q - std::floor(q);
+                } else {
+                  h = uniform();
+                }
+                p.velocity[c] += amplitude * (2 * h - 1);
+              }
             add_particle(p, g.path() + " (generated particle " + std::to_string(made++) + ")");
           }
   }

@@ -141,7 +141,7 @@ StateView ArkodeErk::view_of(const double* y) const {
   return v;
 }
 
-void ArkodeErk::derivative(const double* y, double* ydot) const {
+bool ArkodeErk::derivative(const double* y, double* ydot) const {
   const ForceOutput& f = sys_.forces();
   const ParticleProps& p = sys_.props();
   const auto& act = sys_.state().active;
@@ -151,23 +151,28 @@ void ArkodeErk::derivative(const double* y, double* ydot) const {
   Vec3* dv = reinterpret_cast<Vec3*>(ydot + off_v_);
   Vec3* dw = rot_ ? reinterpret_cast<Vec3*>(ydot + off_w_) : nullptr;
   const std::size_t n = n_;
-#pragma omp parallel for schedule(static) if (n >= kParallelMin)
+  int finite = 1;
+#pragma omp parallel for schedule(static) reduction(min : finite) if (n >= kParallelMin)
   for (std::size_t i = 0; i < n; ++i) {
     if (act[i]) {
       dx[i] = v[i];
       dv[i] = p.inv_mass[i] * f.force[i];
       if (dw) dw[i] = p.inv_inertia[i] * f.torque[i];
+      // Forces and torques carry every non-finite value of the state into the rates (positions through the
+      // geometry, velocities through damping and v itself).
+      if (!isfinite(dv[i]) || !isfinite(v[i]) || (dw && !isfinite(dw[i]))) finite = 0;
     } else {
       dx[i] = {};
       dv[i] = {};
       if (dw) dw[i] = {};
     }
-    (void)w;
   }
+  (void)w;
   if (hist_) {
     if (np_) std::memcpy(ydot + off_ph_, f.pair_rate.data(), sizeof(Vec3) * np_);
     if (nw_) std::memcpy(ydot + off_wh_, f.wall_rate.data(), sizeof(Vec3) * nw_);
   }
+  return finite != 0;
 }
 
 int ArkodeErk::rhs_callback(double t, N_Vector y, N_Vector ydot, void* self) {
@@ -195,10 +200,8 @@ int ArkodeErk::rhs(double t, N_Vector yv, N_Vector ydotv) {
   }
   sys_.compute_forces(view_of(y), 0.0);
   ++evaluations_;
-  derivative(y, ydot);
+  if (!derivative(y, ydot)) return -1;  // fatal: non-finite values
   const ForceOutput& f = sys_.forces();
-  for (std::size_t i = 0; i < length_; ++i)
-    if (!std::isfinite(ydot[i])) return -1;  // fatal: non-finite values
   // Recoverable: an overlap beyond the instability bound; in adaptive mode ARKODE retries with a smaller step.
   // (SUNDIALS 6.4.1's ERKStep does not retry after a positive return: it stops with ARK_UNREC_RHSFUNC_ERR, which
   // the simulator reports as an instability. Later SUNDIALS versions retry with a smaller step.)

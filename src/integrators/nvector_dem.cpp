@@ -210,9 +210,21 @@ double min_quotient(N_Vector num, N_Vector den) {
 }
 
 // Fused operations (ERKStep's stage and solution updates use these).
-int linear_combination(int nv, double* c, N_Vector* x, N_Vector z) {
+int linear_combination(int nv_in, double* c_in, N_Vector* x_in, N_Vector z) {
   const sunindextype n = L(z);
   double* zd = D(z);
+  // ERKStep passes every coefficient of a stage row, zeros included (classic RK4: 6 of its 10 stage terms are
+  // zero); skipping them saves whole passes over the state.
+  std::vector<double> c_keep;
+  std::vector<N_Vector> x_keep;
+  c_keep.reserve(nv_in);
+  x_keep.reserve(nv_in);
+  for (int k = 0; k < nv_in; ++k)
+    if (c_in[k] != 0.0 || x_in[k] == z) { c_keep.push_back(c_in[k]); x_keep.push_back(x_in[k]); }
+  if (c_keep.empty()) { c_keep.push_back(0.0); x_keep.push_back(x_in[0]); }
+  const int nv = static_cast<int>(c_keep.size());
+  double* c = c_keep.data();
+  N_Vector* x = x_keep.data();
   // One pass over up to 16 inputs (z may be one of them: each entry is read before it is written).
   // Longer combinations (only the 13-stage Fehlberg table) accumulate in a scratch array first.
   constexpr int kMax = 16;

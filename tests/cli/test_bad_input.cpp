@@ -218,6 +218,45 @@ TEST_F(Cli, BadEnumerations) {
   EXPECT_FALSE(fs::exists(dir / "x.h5"));
 }
 
+TEST_F(Cli, IntegratorObjectRules) {
+  json j = valid();
+  j["simulator"]["integrator"] = {{"name", "arkode:RK4"}, {"adaptive", {{"rtol", 1e-6}}}};
+  expect_rejected(j, {"simulator.integrator.adaptive", "embedded"});
+  j["simulator"]["integrator"] = {{"name", "verlet"}, {"nvector", "serial"}};
+  expect_rejected(j, {"simulator.integrator.nvector", "arkode:* methods only"});
+  j["simulator"]["integrator"] = {{"name", "arkode:DORMAND_PRINCE_7_4_5"}, {"max_step", 1e-6}};
+  expect_rejected(j, {"simulator.integrator.max_step", "adaptive mode only"});
+  j["simulator"]["integrator"] = {{"name", "arkode:DORMAND_PRINCE_7_4_5"}, {"adaptive", {{"rtol", -1}}}};
+  expect_rejected(j, {"simulator.integrator.adaptive.rtol", "must be > 0"});
+  j["simulator"]["integrator"] = "arkode:RK5";
+  expect_rejected(j, {"simulator.integrator", "not one of"});
+}
+
+TEST_F(Cli, ArkodeRunRecordsEvaluations) {
+  const std::string out = (dir / "rk.h5").string();
+  json j = valid();
+  j["simulator"]["integrator"] = {{"name", "arkode:DORMAND_PRINCE_7_4_5"}, {"adaptive", {{"rtol", 1e-7}, {"atol", 1e-12}}}};
+  Result r = run("run " + write("rk.json", j.dump()) + " -o " + out);
+  ASSERT_EQ(r.code, 0) << r.output;
+  EXPECT_NE(r.output.find("arkode:DORMAND_PRINCE_7_4_5 (adaptive)"), std::string::npos) << r.output;
+  H5Eset_auto2(H5E_DEFAULT, nullptr, nullptr);
+  const hid_t f = H5Fopen(out.c_str(), H5F_ACC_RDONLY, H5P_DEFAULT);
+  ASSERT_GE(f, 0);
+  long long evals = 0, rejected = -1;
+  hid_t d = H5Dopen2(f, "run/rhs_evaluations", H5P_DEFAULT);
+  H5Dread(d, H5T_NATIVE_LLONG, H5S_ALL, H5S_ALL, H5P_DEFAULT, &evals);
+  H5Dclose(d);
+  d = H5Dopen2(f, "run/rejected_steps", H5P_DEFAULT);
+  H5Dread(d, H5T_NATIVE_LLONG, H5S_ALL, H5S_ALL, H5P_DEFAULT, &rejected);
+  H5Dclose(d);
+  H5Fclose(f);
+  EXPECT_GT(evals, 1000);  // 1000 simulator steps of at least one 7-stage internal step
+  EXPECT_GE(rejected, 0);
+  // The same scene through the --integrator override, fixed step.
+  r = run("run " + write("ok.json", valid().dump()) + " -o " + (dir / "rk4.h5").string() + " --integrator arkode:RK4 --quiet");
+  EXPECT_EQ(r.code, 0) << r.output;
+}
+
 TEST_F(Cli, MissingSceneFile) {
   const Result r = run("run " + (dir / "nope.json").string() + " -o " + (dir / "x.h5").string());
   EXPECT_EQ(r.code, 2);
@@ -287,6 +326,11 @@ TEST_F(Cli, TimestepJsonAndHelp) {
   EXPECT_EQ(m.code, 0);
   EXPECT_NE(m.output.find("verlet"), std::string::npos);
   EXPECT_NE(m.output.find("leapfrog"), std::string::npos);
+  EXPECT_NE(m.output.find("arkode:FEHLBERG_13_7_8"), std::string::npos);
+  const Result mj = run("methods --json");
+  ASSERT_EQ(mj.code, 0);
+  const json methods = json::parse(mj.output);
+  EXPECT_EQ(methods.size(), 23u);
 }
 
 TEST_F(Cli, DefaultSceneRuns) {

@@ -44,7 +44,8 @@ class ArkodeErk final : public Integrator {
   int rhs(double t, N_Vector y, N_Vector ydot);
   int post(double t, N_Vector y);
   StateView view_of(const double* y) const;
-  void derivative(const double* y, double* ydot) const;  // from the force output of the last evaluation
+  // Rates from the force output of the last evaluation; false if any is not finite.
+  bool derivative(const double* y, double* ydot) const;
   void layout();
   N_Vector new_vector() const;
   void pack(double* y) const;
