@@ -51,6 +51,13 @@ DemSystem::DemSystem(const Scene& scene) : scene_(scene), table_(build_pair_tabl
     rmin = std::min(rmin, p.radius);
   }
   skin_ = scene.simulator.neighbor_skin ? *scene.simulator.neighbor_skin : (n ? 0.5 * rmin : 0.0);
+  if (scene.simulator.domain) {
+    const Domain& d = *scene.simulator.domain;
+    for (int k = 0; k < 3; ++k) box_.periodic[k] = d.periodic[k];
+    box_.lo = d.min;
+    box_.length = d.max - d.min;
+  }
+  shift_.assign(n, Vec3{});
   x0_ = state_.x;
   dissipated_.assign(n, 0.0);
   out_.force.assign(n, Vec3{});
@@ -75,9 +82,12 @@ void DemSystem::update_neighbors(bool force_rebuild) {
     if (4.0 * max_d2 <= skin_ * skin_) return;
   }
   ++rebuilds_;
+  if (box_.any())
+    for (std::size_t i = 0; i < n; ++i)
+      if (state_.active[i]) shift_[i] += box_.wrap(state_.x[i]);
   x_at_build_ = state_.x;
   // Particle pairs: history follows the pair across the rebuild.
-  build_pairs_cell_grid(state_.x, props_.radius, state_.active, skin_, scratch_);
+  build_pairs_cell_grid(state_.x, props_.radius, state_.active, skin_, scratch_, box_);
   if (history_) { transfer_history(pairs_, pair_hist_, scratch_, scratch_hist_); std::swap(pair_hist_, scratch_hist_); }
   std::swap(pairs_, scratch_);
   build_wall_pairs(state_.x, props_.radius, state_.active, scene_.walls, skin_, scratch_);
@@ -115,6 +125,7 @@ void DemSystem::pair_loop(const StateView& s, double h) {
   const std::size_t np = pairs_.size();
   const Vec3* x = s.x; const Vec3* v = s.v; const Vec3* w = s.w; const auto& act = state_.active;
   const auto& rad = props_.radius; const auto& mass = props_.mass; const auto& mat = props_.material;
+  const bool periodic = box_.any();
   OverlapMax best;
   std::size_t touching = 0, shortened = 0;
 #pragma omp parallel if (np >= kParallelMin)
@@ -124,7 +135,7 @@ void DemSystem::pair_loop(const StateView& s, double h) {
 #pragma omp for schedule(static)
     for (std::size_t p = 0; p < np; ++p) {
       const std::uint32_t i = pairs_.first[p], j = pairs_.second[p];
-      const Vec3 d = x[i] - x[j];
+      const Vec3 d = periodic ? box_.min_image(x[i] - x[j]) : x[i] - x[j];
       const double rsum = rad[i] + rad[j];
       const double dist2 = norm2(d);
       if (!act[i] || !act[j] || dist2 >= rsum * rsum) {
@@ -333,7 +344,7 @@ Energies DemSystem::energies() const {
   const Vec3 g = scene_.simulator.external_acceleration;
   for (std::size_t i = 0; i < state_.size(); ++i) {
     e.dissipated += dissipated_[i];
-    e.external_work += props_.mass[i] * dot(g, state_.x[i] - x0_[i]);
+    e.external_work += props_.mass[i] * dot(g, unwrapped(i) - x0_[i]);
     if (!state_.active[i]) continue;
     e.kinetic_translational += 0.5 * props_.mass[i] * norm2(state_.v[i]);
     if (rotation_) e.kinetic_rotational += 0.5 / props_.inv_inertia[i] * norm2(state_.w[i]);

@@ -379,10 +379,15 @@ struct Parser {
     st.external_acceleration = s.vec3_or("external_acceleration", {});
     if (s.has("simulation_domain")) {
       const Node d = s["simulation_domain"];
-      d.object({"min", "max"});
+      d.object({"min", "max", "periodic"});
       Domain dom{d["min"].vec3(), d["max"].vec3()};
       for (int a = 0; a < 3; ++a)
         if (!(dom.min[a] < dom.max[a])) d["max"].fail("must exceed simulation_domain.min on every axis");
+      if (d.has("periodic")) {
+        const Node pn = d["periodic"];
+        if (!pn.raw().is_array() || pn.raw().size() != 3) pn.fail("must be an array of 3 booleans");
+        for (int a = 0; a < 3; ++a) dom.periodic[a] = pn.at(a).boolean();
+      }
       st.domain = dom;
     }
     if (s.has("save_collisions") && s["save_collisions"].boolean())
@@ -480,6 +485,18 @@ struct Parser {
           throw SceneError(origin + ": " + particle_path[i] +
                            ": position lies outside simulator.simulation_domain at t = 0");
     check_pairs(root);
+    if (st.domain) {
+      // Minimum image needs a periodic length above twice the largest interaction distance (2 R_max + skin).
+      double rmin = 1e300, rmax = 0;
+      for (const auto& p : scene.particles) { rmin = std::min(rmin, p.radius); rmax = std::max(rmax, p.radius); }
+      const double skin = st.neighbor_skin ? *st.neighbor_skin : 0.5 * rmin;
+      for (int a = 0; a < 3; ++a)
+        if (st.domain->periodic[a] && !(st.domain->max[a] - st.domain->min[a] > 2 * (2 * rmax + skin)))
+          root["simulator"]["simulation_domain"]["periodic"].fail(
+              "periodic axis " + std::string(1, "xyz"[a]) + " is " + fmt(st.domain->max[a] - st.domain->min[a]) +
+              " m long; it must exceed twice the largest interaction distance 2 (2 R_max + skin) = " +
+              fmt(2 * (2 * rmax + skin)) + " m");
+    }
     if (st.step_fraction_of_recommended)
       st.simulation_step = *st.step_fraction_of_recommended * recommend_timestep(scene).recommended;
     if (st.saving_step < st.simulation_step * (1 - 1e-12))

@@ -69,9 +69,13 @@ class DemSystem {
   double skin() const { return skin_; }
   std::size_t rebuilds() const { return rebuilds_; }
   const PairList& pairs() const { return pairs_; }
+  const PeriodicBox& box() const { return box_; }
+  // Position with the periodic wraps undone (continuous trajectory), for the work of the field and for analysis.
+  Vec3 unwrapped(std::size_t i) const { return state_.x[i] - shift_[i]; }
   const PairList& wall_pairs() const { return wall_pairs_; }
 
-  // Rebuilds the candidate lists if any particle may have moved more than skin/2 since the last build.
+  // Rebuilds the candidate lists if any particle may have moved more than skin/2 since the last build. Positions
+  // are wrapped into the periodic box at a rebuild (between rebuilds they move continuously).
   void update_neighbors(bool force_rebuild = false);
   // Forces and torques at the current state; `h` is the time over which the tangential history is advanced
   // with the current relative velocity (the step for velocity Verlet; 0 for an RK stage).
@@ -103,6 +107,8 @@ class DemSystem {
   ParticleProps props_;
   State state_;
   std::vector<Vec3> x0_;           // initial positions (external work)
+  PeriodicBox box_;                // periodic axes of the domain (none without a domain)
+  std::vector<Vec3> shift_;        // total shift added by wraps, per particle
   std::vector<double> dissipated_; // per particle
   double removed_ = 0;
   double initial_energy_ = 0;

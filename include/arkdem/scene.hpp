@@ -48,8 +48,11 @@ struct PlaneWall {
 
 struct Domain {
   Vec3 min, max;
+  bool periodic[3] = {false, false, false};  // a periodic axis wraps positions instead of deactivating particles
   bool contains(const Vec3& p) const {
-    return p.x >= min.x && p.x <= max.x && p.y >= min.y && p.y <= max.y && p.z >= min.z && p.z <= max.z;
+    for (int k = 0; k < 3; ++k)
+      if (!periodic[k] && (p[k] < min[k] || p[k] > max[k])) return false;
+    return true;
   }
 };
 

@@ -3,21 +3,25 @@
 #include <algorithm>
 #include <cmath>
 #include <limits>
+#include <omp.h>
 
 namespace arkdem {
 
 namespace {
-inline bool within(const Vec3& a, const Vec3& b, double cutoff) { return norm2(a - b) < cutoff * cutoff; }
+inline bool within(const Vec3& a, const Vec3& b, double cutoff, const PeriodicBox& box) {
+  return norm2(box.min_image(a - b)) < cutoff * cutoff;
+}
 }  // namespace
 
 void build_pairs_brute_force(const std::vector<Vec3>& x, const std::vector<double>& radius,
-                             const std::vector<std::uint8_t>& active, double skin, PairList& out) {
+                             const std::vector<std::uint8_t>& active, double skin, PairList& out,
+                             const PeriodicBox& box) {
   out.clear();
   const std::size_t n = x.size();
   for (std::size_t i = 0; i < n; ++i) {
     if (!active[i]) continue;
     for (std::size_t j = i + 1; j < n; ++j)
-      if (active[j] && within(x[i], x[j], radius[i] + radius[j] + skin)) {
+      if (active[j] && within(x[i], x[j], radius[i] + radius[j] + skin, box)) {
         out.first.push_back(static_cast<std::uint32_t>(i));
         out.second.push_back(static_cast<std::uint32_t>(j));
       }
@@ -25,7 +29,8 @@ void build_pairs_brute_force(const std::vector<Vec3>& x, const std::vector<doubl
 }
 
 void build_pairs_cell_grid(const std::vector<Vec3>& x, const std::vector<double>& radius,
-                           const std::vector<std::uint8_t>& active, double skin, PairList& out) {
+                           const std::vector<std::uint8_t>& active, double skin, PairList& out,
+                           const PeriodicBox& box) {
   out.clear();
   const std::size_t n = x.size();
   Vec3 lo{std::numeric_limits<double>::max(), std::numeric_limits<double>::max(), std::numeric_limits<double>::max()};
@@ -39,18 +44,28 @@ void build_pairs_cell_grid(const std::vector<Vec3>& x, const std::vector<double>
     rmax = std::max(rmax, radius[i]);
   }
   if (n_active < 2) return;
+  for (int k = 0; k < 3; ++k)
+    if (box.periodic[k]) { lo[k] = box.lo[k]; hi[k] = box.lo[k] + box.length[k]; }
   // Cell edge >= the largest possible cutoff, so only the 27 surrounding cells can hold partners.
   double cell = 2 * rmax + skin;
   long dims[3];
+  double edge[3];
   auto set_dims = [&] {
-    for (int k = 0; k < 3; ++k) dims[k] = std::max(1L, static_cast<long>((hi[k] - lo[k]) / cell) + 1);
+    for (int k = 0; k < 3; ++k) {
+      // A periodic axis is divided into whole cells of at least `cell`; an open axis spans the particles.
+      dims[k] = box.periodic[k] ? std::max(1L, static_cast<long>(box.length[k] / cell))
+                                : std::max(1L, static_cast<long>((hi[k] - lo[k]) / cell) + 1);
+      edge[k] = box.periodic[k] ? box.length[k] / dims[k] : cell;
+    }
   };
   set_dims();
   // A sparse cloud could ask for far more cells than particles; grow the cells until it does not.
   while (static_cast<double>(dims[0]) * dims[1] * dims[2] > 8.0 * n_active + 64) { cell *= 1.5; set_dims(); }
   const std::size_t n_cells = static_cast<std::size_t>(dims[0] * dims[1] * dims[2]);
   auto coord = [&](const Vec3& p, int k) {
-    return std::min(dims[k] - 1, static_cast<long>((p[k] - lo[k]) / cell));
+    long c = static_cast<long>(std::floor((p[k] - lo[k]) / edge[k]));
+    if (box.periodic[k]) { c %= dims[k]; if (c < 0) c += dims[k]; }
+    return std::clamp(c, 0L, dims[k] - 1);
   };
   std::vector<std::uint32_t> cell_of(n), start(n_cells + 1, 0), items(n_active);
   for (std::size_t i = 0; i < n; ++i) {
@@ -65,34 +80,64 @@ void build_pairs_cell_grid(const std::vector<Vec3>& x, const std::vector<double>
     for (std::size_t i = 0; i < n; ++i)
       if (active[i]) items[fill[cell_of[i]]++] = static_cast<std::uint32_t>(i);
   }
-  std::vector<std::uint32_t> row;
-  for (std::size_t i = 0; i < n; ++i) {
-    if (!active[i]) continue;
-    row.clear();
-    const long c = cell_of[i];
-    const long cx = c % dims[0], cy = (c / dims[0]) % dims[1], cz = c / (dims[0] * dims[1]);
-    for (long dz = -1; dz <= 1; ++dz) {
-      const long z = cz + dz;
-      if (z < 0 || z >= dims[2]) continue;
-      for (long dy = -1; dy <= 1; ++dy) {
-        const long y = cy + dy;
-        if (y < 0 || y >= dims[1]) continue;
-        for (long dx = -1; dx <= 1; ++dx) {
-          const long xx = cx + dx;
-          if (xx < 0 || xx >= dims[0]) continue;
-          const long cc = xx + dims[0] * (y + dims[1] * z);
-          for (std::uint32_t s = start[cc]; s < start[cc + 1]; ++s) {
-            const std::uint32_t j = items[s];
-            if (j > i && within(x[i], x[j], radius[i] + radius[j] + skin)) row.push_back(j);
+  // Neighbouring cell coordinates along one axis: wrapped on a periodic axis (each cell once even when the axis
+  // has fewer than 3 cells), clipped on an open one.
+  auto neighbours = [&](int k, long c, long* out_c) {
+    int m = 0;
+    for (long d = -1; d <= 1; ++d) {
+      long v = c + d;
+      if (box.periodic[k]) {
+        v = ((v % dims[k]) + dims[k]) % dims[k];
+        bool seen = false;
+        for (int q = 0; q < m; ++q) seen |= out_c[q] == v;
+        if (seen) continue;
+      } else if (v < 0 || v >= dims[k]) {
+        continue;
+      }
+      out_c[m++] = v;
+    }
+    return m;
+  };
+  // Rows in parallel: each thread takes a contiguous range of particles and fills its own buffer; buffers are
+  // joined in thread order, so the list is sorted by (first, second) whatever the thread count.
+  const int max_threads = omp_get_max_threads();
+  std::vector<PairList> parts(max_threads);
+#pragma omp parallel if (n >= 2048)
+  {
+    const int t = omp_get_thread_num(), nt = omp_get_num_threads();
+    const std::size_t i0 = n * t / nt, i1 = n * (t + 1) / nt;
+    PairList& mine = parts[t];
+    std::vector<std::uint32_t> row;
+    for (std::size_t i = i0; i < i1; ++i) {
+      if (!active[i]) continue;
+      row.clear();
+      const long c = cell_of[i];
+      const long cx = c % dims[0], cy = (c / dims[0]) % dims[1], cz = c / (dims[0] * dims[1]);
+      long nxs[3], nys[3], nzs[3];
+      const int mx = neighbours(0, cx, nxs), my = neighbours(1, cy, nys), mz = neighbours(2, cz, nzs);
+      for (int a = 0; a < mz; ++a)
+        for (int b = 0; b < my; ++b)
+          for (int d = 0; d < mx; ++d) {
+            const long cc = nxs[d] + dims[0] * (nys[b] + dims[1] * nzs[a]);
+            for (std::uint32_t s = start[cc]; s < start[cc + 1]; ++s) {
+              const std::uint32_t j = items[s];
+              if (j > i && within(x[i], x[j], radius[i] + radius[j] + skin, box)) row.push_back(j);
+            }
           }
-        }
+      std::sort(row.begin(), row.end());
+      for (std::uint32_t j : row) {
+        mine.first.push_back(static_cast<std::uint32_t>(i));
+        mine.second.push_back(j);
       }
     }
-    std::sort(row.begin(), row.end());
-    for (std::uint32_t j : row) {
-      out.first.push_back(static_cast<std::uint32_t>(i));
-      out.second.push_back(j);
-    }
+  }
+  std::size_t total = 0;
+  for (const auto& p : parts) total += p.size();
+  out.first.reserve(total);
+  out.second.reserve(total);
+  for (const auto& p : parts) {
+    out.first.insert(out.first.end(), p.first.begin(), p.first.end());
+    out.second.insert(out.second.end(), p.second.begin(), p.second.end());
   }
 }
 

@@ -205,6 +205,17 @@ TEST_F(Cli, ParticleOutsideDomainAtStart) {
   expect_rejected(j, {"generators[0] (generated particle 2)", "outside simulator.simulation_domain"});
 }
 
+TEST_F(Cli, PeriodicAxisTooShort) {
+  json j = valid();
+  j["simulator"]["simulation_domain"] = {{"min", {-1, -1, -1}}, {"max", {1, 1, 1}}, {"periodic", {true, false, true}}};
+  EXPECT_EQ(run("run " + write("ok.json", j.dump()) + " -o " + (dir / "p.h5").string() + " --quiet").code, 0);
+  j["simulator"]["simulation_domain"]["min"] = {-1, -1, -0.002};
+  j["simulator"]["simulation_domain"]["max"] = {1, 1, 0.003};
+  expect_rejected(j, {"simulator.simulation_domain.periodic", "periodic axis z", "twice the largest interaction distance"});
+  j["simulator"]["simulation_domain"]["periodic"] = {true, false};
+  expect_rejected(j, {"simulator.simulation_domain.periodic", "3 booleans"});
+}
+
 TEST_F(Cli, BadEnumerations) {
   json j = valid();
   j["simulator"]["integrator"] = "verlett";

@@ -1,6 +1,9 @@
 // The cell-grid candidate list equals the O(N^2) brute-force list.
 #include <gtest/gtest.h>
 
+#include <omp.h>
+
+#include <array>
 #include <random>
 
 #include "arkdem/neighbor/cell_grid.hpp"
@@ -63,4 +66,57 @@ TEST(Neighbor, WallCandidatesAndHistoryTransfer) {
   EXPECT_EQ(new_h[0].x, 2);
   EXPECT_EQ(new_h[1].x, 3);
   EXPECT_EQ(new_h[2].x, 0);
+}
+
+TEST(Neighbor, PeriodicCellGridEqualsBruteForce) {
+  for (auto axes : {std::array<bool, 3>{true, true, false}, std::array<bool, 3>{true, true, true},
+                    std::array<bool, 3>{false, false, true}}) {
+    std::vector<Vec3> x; std::vector<double> r; std::vector<std::uint8_t> a;
+    random_set(2000, 1e-4, 1e-3, 0.01, 11, x, r, a);  // radius ratio 10; box 1 cm, 3-5 cells per axis
+    PeriodicBox box;
+    box.lo = {0, 0, 0};
+    box.length = {0.01, 0.01, 0.01};
+    for (int k = 0; k < 3; ++k) box.periodic[k] = axes[k];
+    PairList fast, slow;
+    build_pairs_cell_grid(x, r, a, 5e-5, fast, box);
+    build_pairs_brute_force(x, r, a, 5e-5, slow, box);
+    PairList open_list;
+    build_pairs_brute_force(x, r, a, 5e-5, open_list);
+    EXPECT_GT(slow.size(), open_list.size());  // pairs across the boundary exist and are found
+    EXPECT_EQ(fast.first, slow.first);
+    EXPECT_EQ(fast.second, slow.second);
+  }
+}
+
+TEST(Neighbor, PeriodicSmallBoxFewCells) {
+  // 2 and 1 cells along periodic axes: each neighbouring cell is visited once (no duplicate pairs).
+  std::vector<Vec3> x{{0.1e-3, 1e-3, 1e-3}, {4.9e-3, 1e-3, 1e-3}, {2.5e-3, 1e-3, 1e-3}};
+  std::vector<double> r{1e-3, 1e-3, 1e-3};
+  std::vector<std::uint8_t> a{1, 1, 1};
+  PeriodicBox box;
+  box.lo = {0, 0, 0};
+  box.length = {5e-3, 2.5e-3, 20e-3};
+  box.periodic[0] = box.periodic[1] = true;
+  PairList fast, slow;
+  build_pairs_cell_grid(x, r, a, 1e-4, fast, box);
+  build_pairs_brute_force(x, r, a, 1e-4, slow, box);
+  EXPECT_EQ(fast.first, slow.first);
+  EXPECT_EQ(fast.second, slow.second);
+  ASSERT_GE(fast.size(), 1u);
+  EXPECT_EQ(fast.first[0], 0u);  // 0 and 1 touch through the x boundary (0.2 mm apart)
+  EXPECT_EQ(fast.second[0], 1u);
+}
+
+TEST(Neighbor, ParallelBuildIndependentOfThreads) {
+  std::vector<Vec3> x; std::vector<double> r; std::vector<std::uint8_t> a;
+  random_set(20000, 1e-4, 5e-4, 0.03, 5, x, r, a);
+  PairList one, two;
+  const int before = omp_get_max_threads();
+  omp_set_num_threads(1);
+  build_pairs_cell_grid(x, r, a, 5e-5, one);
+  omp_set_num_threads(2);
+  build_pairs_cell_grid(x, r, a, 5e-5, two);
+  omp_set_num_threads(before);
+  EXPECT_EQ(one.first, two.first);
+  EXPECT_EQ(one.second, two.second);
 }

@@ -172,3 +172,56 @@ TEST(Instability, EnergyGrowthOfAnUnstableStepIsDetected) {
   EXPECT_NE(bad->cause.find("energy"), std::string::npos) << bad->cause;
   EXPECT_LT(s.steps_done(), 40u);
 }
+
+class Periodic : public ::testing::TestWithParam<std::string> {};
+
+TEST_P(Periodic, ElasticLatticeConservesMomentumAndEnergy) {
+  // An fcc lattice filling a fully periodic box (an infinite lattice), pre-compressed by 0.5 %, random velocities
+  // plus a drift that carries every particle across the boundaries several times. Frictionless Hertz, e = 1.
+  // Momentum: pair forces are equal and opposite, so the total is conserved to round-off (tolerance 1e-12 of
+  // sum m |v|). Energy: velocity Verlet's bounded error, 1e-4 of the initial energy at 0.05 T_Rayleigh (measured
+  // 9.1e-6; momentum drift measured 7e-16).
+  const double s = 1.99e-3, a = s * std::sqrt(2.0), L = 4 * a;
+  json gen{{"type", "lattice"}, {"packing", "fcc"}, {"counts", {4, 4, 4}}, {"spacing", s}, {"origin", {0.1e-3, 0.1e-3, 0.1e-3}},
+           {"radius", 1e-3}, {"material", "m"}, {"velocity", {2.0, 1.0, 0.5}},
+           {"random_velocity", {{"amplitude", 0.2}, {"seed", 9}}}};
+  json sim = simulator(0, 1e-3, 0.01);
+  sim["simulation_step"] = {{"fraction_of_recommended", 0.05}};
+  sim["simulation_domain"] = {{"min", {0, 0, 0}}, {"max", {L, L, L}}, {"periodic", {true, true, true}}};
+  sim["integrator"] = GetParam();
+  json j{{"materials", {material("m", 2500, 1e7, 0.3)}}, {"interactions", {hertz("m", "m", 1.0)}},
+         {"generators", {gen}}, {"simulator", sim}};
+  Simulator sm(make_scene(j));
+  auto momentum = [&] {
+    Vec3 p{};
+    double scale = 0;
+    for (std::size_t i = 0; i < sm.system().state().size(); ++i) {
+      p += sm.system().props().mass[i] * sm.system().state().v[i];
+      scale += sm.system().props().mass[i] * norm(sm.system().state().v[i]);
+    }
+    return std::pair{p, scale};
+  };
+  const auto [p0, scale] = momentum();
+  const double e0 = sm.system().initial_energy();
+  double worst = 0;
+  std::size_t most = 0;
+  while (!sm.finished()) {
+    ASSERT_FALSE(sm.step());
+    worst = std::max(worst, std::fabs(sm.system().energies().mechanical() - e0) / e0);
+    most = std::max(most, sm.system().forces().touching);
+  }
+  EXPECT_GE(most, 256u * 6);  // every lattice bond touches, across the boundaries too (12 neighbours, half counted)
+  const auto [p1, _] = momentum();
+  EXPECT_LT(norm(p1 - p0), 1e-12 * scale);
+  EXPECT_LT(worst, 1e-4);
+  std::printf("periodic lattice: momentum drift %.3e of sum m|v|, worst energy error %.3e\n", norm(p1 - p0) / scale, worst);
+  // Every particle crossed the box (drift 2 m/s x 0.01 s = 20 mm = 1.78 L along x) and is still active.
+  for (std::size_t i = 0; i < sm.system().state().size(); ++i) {
+    EXPECT_TRUE(sm.system().state().active[i]);
+    EXPECT_GT(sm.system().unwrapped(i).x - sm.system().scene().particles[i].position.x, 1.5 * L);
+  }
+  EXPECT_GT(sm.system().rebuilds(), 10u);
+}
+
+INSTANTIATE_TEST_SUITE_P(Integrators, Periodic, ::testing::Values("verlet", "arkode:RK4"),
+                         [](const auto& info) { return info.param == "verlet" ? std::string("verlet") : std::string("rk4"); });

@@ -5,6 +5,7 @@
 #include <cstdint>
 #include <vector>
 
+#include "arkdem/neighbor/periodic.hpp"
 #include "arkdem/scene.hpp"
 #include "arkdem/state.hpp"
 
@@ -16,10 +17,14 @@ struct PairList {
   void clear() { first.clear(); second.clear(); }
 };
 
+// Periodic axes of `box` use minimum-image distances (positions should lie in the box; the grid wraps them anyway).
+// The cell-grid build runs its rows in parallel (OpenMP); the list is the same, in the same order, for any thread count.
 void build_pairs_cell_grid(const std::vector<Vec3>& x, const std::vector<double>& radius,
-                           const std::vector<std::uint8_t>& active, double skin, PairList& out);
+                           const std::vector<std::uint8_t>& active, double skin, PairList& out,
+                           const PeriodicBox& box = {});
 void build_pairs_brute_force(const std::vector<Vec3>& x, const std::vector<double>& radius,
-                             const std::vector<std::uint8_t>& active, double skin, PairList& out);
+                             const std::vector<std::uint8_t>& active, double skin, PairList& out,
+                             const PeriodicBox& box = {});
 // Wall candidates: first = particle, second = wall index.
 void build_wall_pairs(const std::vector<Vec3>& x, const std::vector<double>& radius,
                       const std::vector<std::uint8_t>& active, const std::vector<PlaneWall>& walls, double skin,
