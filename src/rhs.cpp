@@ -110,6 +110,7 @@ void DemSystem::update_neighbors(bool force_rebuild) {
     for (std::size_t p = 0; p < pairs_.size(); ++p) second_index_[fill[pairs_.second[p]]++] = static_cast<std::uint32_t>(p);
   }
   const std::size_t np = pairs_.size(), nw = wall_pairs_.size();
+  out_.pair_touch.assign(np, 0); out_.wall_touch.assign(nw, 0);
   out_.pair_force.resize(np); out_.pair_history.resize(np); out_.pair_energy.resize(np);
   out_.pair_damping.resize(np); out_.pair_slip.resize(np); out_.pair_slip_power.resize(np); out_.pair_rate.resize(np);
   out_.wall_force.resize(nw); out_.wall_history.resize(nw); out_.wall_energy.resize(nw);
@@ -139,14 +140,12 @@ void DemSystem::pair_loop(const StateView& s, double h) {
       const double rsum = rad[i] + rad[j];
       const double dist2 = norm2(d);
       if (!act[i] || !act[j] || dist2 >= rsum * rsum) {
-        out_.pair_force[p] = {}; out_.pair_history[p] = {}; out_.pair_energy[p] = 0;
-        out_.pair_damping[p] = {}; out_.pair_slip[p] = 0; out_.pair_slip_power[p] = 0; out_.pair_rate[p] = {};
-        if constexpr (Rot) {
-          out_.pair_torque_i[p] = {}; out_.pair_torque_j[p] = {};
-          out_.pair_damping_torque_i[p] = {}; out_.pair_damping_torque_j[p] = {};
-        }
+        // Open: only the flag, the history (reset) and its rate are written; consumers skip the other slots.
+        out_.pair_touch[p] = 0;
+        if (history_) { out_.pair_history[p] = {}; out_.pair_rate[p] = {}; }
         continue;
       }
+      out_.pair_touch[p] = 1;
       ++my_touching;
       ContactGeometry g;
       const double dist = std::sqrt(dist2);
@@ -171,7 +170,7 @@ void DemSystem::pair_loop(const StateView& s, double h) {
       out_.pair_damping[p] = r.damping_force;
       out_.pair_slip[p] = r.slip_loss;
       out_.pair_slip_power[p] = r.slip_power;
-      out_.pair_rate[p] = g.v_t;
+      if (history_) out_.pair_rate[p] = g.v_t;
       my_shortened += r.shortened;
       if constexpr (Rot) {
         out_.pair_torque_i[p] = r.torque_i; out_.pair_torque_j[p] = r.torque_j;
@@ -190,6 +189,7 @@ void DemSystem::pair_loop(const StateView& s, double h) {
   out_.max_overlap_ratio = best.ratio;
   out_.max_overlap_particle = best.particle;
   out_.touching = touching;
+  out_.touching_pairs = touching;
   out_.shortened = shortened;
 }
 
@@ -210,11 +210,11 @@ void DemSystem::wall_loop(const StateView& s, double h) {
       const PlaneWall& wall = scene_.walls[wall_pairs_.second[q]];
       const double dist = dot(x[i] - wall.point, wall.normal);
       if (!act[i] || dist >= rad[i]) {
-        out_.wall_force[q] = {}; out_.wall_history[q] = {}; out_.wall_energy[q] = 0;
-        out_.wall_damping[q] = {}; out_.wall_slip[q] = 0; out_.wall_slip_power[q] = 0; out_.wall_rate[q] = {};
-        if constexpr (Rot) { out_.wall_torque[q] = {}; out_.wall_damping_torque[q] = {}; }
+        out_.wall_touch[q] = 0;
+        if (history_) { out_.wall_history[q] = {}; out_.wall_rate[q] = {}; }
         continue;
       }
+      out_.wall_touch[q] = 1;
       ++my_touching;
       ContactGeometry g;
       g.n = wall.normal;
@@ -237,7 +237,7 @@ void DemSystem::wall_loop(const StateView& s, double h) {
       out_.wall_damping[q] = r.damping_force;
       out_.wall_slip[q] = r.slip_loss;
       out_.wall_slip_power[q] = r.slip_power;
-      out_.wall_rate[q] = g.v_t;
+      if (history_) out_.wall_rate[q] = g.v_t;
       my_shortened += r.shortened;
       if constexpr (Rot) { out_.wall_torque[q] = r.torque_i; out_.wall_damping_torque[q] = r.damping_torque_i; }
       const double ratio = g.overlap / rad[i];
@@ -267,6 +267,7 @@ void DemSystem::reduce(const StateView& sv) {
     if (state_.active[k]) {
       f = props_.mass[k] * g;
       for (std::uint32_t p = first_offsets_[k]; p < first_offsets_[k + 1]; ++p) {
+        if (!out_.pair_touch[p]) continue;
         f += out_.pair_force[p];
         fd += out_.pair_damping[p];
         if (rot) { m += out_.pair_torque_i[p]; md += out_.pair_damping_torque_i[p]; }
@@ -275,6 +276,7 @@ void DemSystem::reduce(const StateView& sv) {
       }
       for (std::uint32_t s = second_offsets_[k]; s < second_offsets_[k + 1]; ++s) {
         const std::uint32_t p = second_index_[s];
+        if (!out_.pair_touch[p]) continue;
         f -= out_.pair_force[p];
         fd -= out_.pair_damping[p];
         if (rot) { m += out_.pair_torque_j[p]; md += out_.pair_damping_torque_j[p]; }
@@ -282,6 +284,7 @@ void DemSystem::reduce(const StateView& sv) {
         slip_power += 0.5 * out_.pair_slip_power[p];
       }
       for (std::uint32_t q = wall_offsets_[k]; q < wall_offsets_[k + 1]; ++q) {
+        if (!out_.wall_touch[q]) continue;
         f += out_.wall_force[q];
         fd += out_.wall_damping[q];
         if (rot) { m += out_.wall_torque[q]; md += out_.wall_damping_torque[q]; }
@@ -349,8 +352,10 @@ Energies DemSystem::energies() const {
     e.kinetic_translational += 0.5 * props_.mass[i] * norm2(state_.v[i]);
     if (rotation_) e.kinetic_rotational += 0.5 / props_.inv_inertia[i] * norm2(state_.w[i]);
   }
-  for (double u : out_.pair_energy) e.elastic += u;
-  for (double u : out_.wall_energy) e.elastic += u;
+  for (std::size_t p = 0; p < out_.pair_energy.size(); ++p)
+    if (out_.pair_touch[p]) e.elastic += out_.pair_energy[p];
+  for (std::size_t q = 0; q < out_.wall_energy.size(); ++q)
+    if (out_.wall_touch[q]) e.elastic += out_.wall_energy[q];
   e.removed = removed_;
   return e;
 }

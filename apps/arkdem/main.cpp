@@ -64,8 +64,9 @@ int cmd_run(const std::string& scene_path, const std::string& out, const std::st
                 r.wall_time > 0 ? r.steps * double(sys.state().size()) / r.wall_time : 0.0);
     std::size_t active = 0;
     for (auto a : sys.state().active) active += a;
-    std::printf("active particles: %zu of %zu  contacts at end: %zu  neighbour rebuilds: %llu  force evaluations: %llu"
-                "  rejected steps: %llu\n", active, sys.state().size(), sys.forces().touching,
+    std::printf("active particles: %zu of %zu  contacts at end: %zu (%.4f particle contacts per particle)  neighbour"
+                " rebuilds: %llu  force evaluations: %llu  rejected steps: %llu\n", active, sys.state().size(),
+                sys.forces().touching, 2.0 * sys.forces().touching_pairs / std::max<std::size_t>(1, active),
                 static_cast<unsigned long long>(r.neighbor_rebuilds), static_cast<unsigned long long>(r.rhs_evaluations),
                 static_cast<unsigned long long>(r.rejected_steps));
     std::printf("energy [J]: kinetic %.6e  rotational %.6e  elastic %.6e  dissipated %.6e  external work %.6e\n",

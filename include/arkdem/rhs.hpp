@@ -41,7 +41,8 @@ struct ForceOutput {
   std::vector<Vec3> damping_force, damping_torque;  // their dissipative (viscous, rolling) parts
   std::vector<double> slip;                         // per particle: J lost to Coulomb slip in this evaluation
   std::vector<double> power;                        // per particle: dissipation rate (viscous, rolling, sliding), W
-  // per candidate pair / wall pair
+  // per candidate pair / wall pair; slots of open contacts (touch = 0) other than history and rate are stale
+  std::vector<std::uint8_t> pair_touch, wall_touch;
   std::vector<Vec3> pair_force, pair_torque_i, pair_torque_j, pair_history;
   std::vector<Vec3> pair_damping, pair_damping_torque_i, pair_damping_torque_j;
   std::vector<double> pair_energy, pair_slip, pair_slip_power;
@@ -52,6 +53,7 @@ struct ForceOutput {
   double max_overlap_ratio = 0;  // max overlap / smaller radius
   std::int64_t max_overlap_particle = -1;
   std::size_t touching = 0;      // contacts with positive overlap (particle and wall)
+  std::size_t touching_pairs = 0;  // of which particle-particle
 };
 
 class DemSystem {
