@@ -65,6 +65,8 @@ DemSystem::DemSystem(const Scene& scene) : scene_(scene), table_(build_pair_tabl
   out_.damping_force.assign(n, Vec3{});
   if (rotation_) out_.damping_torque.assign(n, Vec3{});
   out_.slip.assign(n, 0.0);
+  out_.slip_power.assign(n, 0.0);
+  out_.energy.assign(n, 0.0);
   out_.power.assign(n, 0.0);
   update_neighbors(true);
   compute_forces(0.0);
@@ -95,7 +97,7 @@ void DemSystem::update_neighbors(bool force_rebuild) {
   std::swap(wall_pairs_, scratch_);
   if (!history_) { pair_hist_.assign(pairs_.size(), Vec3{}); wall_hist_.assign(wall_pairs_.size(), Vec3{}); }
 
-  // Incidence: rows of `first` and of walls are contiguous (sorted lists); `second` needs a transposed index.
+  // Rows of `first` and of walls are contiguous (the lists are sorted): per-particle offsets into both.
   auto offsets_of = [n](const std::vector<std::uint32_t>& keys, std::vector<std::uint32_t>& off) {
     off.assign(n + 1, 0);
     for (std::uint32_t k : keys) ++off[k + 1];
@@ -103,201 +105,155 @@ void DemSystem::update_neighbors(bool force_rebuild) {
   };
   offsets_of(pairs_.first, first_offsets_);
   offsets_of(wall_pairs_.first, wall_offsets_);
-  offsets_of(pairs_.second, second_offsets_);
-  second_index_.resize(pairs_.size());
-  {
-    std::vector<std::uint32_t> fill(second_offsets_.begin(), second_offsets_.end() - 1);
-    for (std::size_t p = 0; p < pairs_.size(); ++p) second_index_[fill[pairs_.second[p]]++] = static_cast<std::uint32_t>(p);
-  }
   const std::size_t np = pairs_.size(), nw = wall_pairs_.size();
   out_.pair_touch.assign(np, 0); out_.wall_touch.assign(nw, 0);
-  out_.pair_force.resize(np); out_.pair_history.resize(np); out_.pair_energy.resize(np);
-  out_.pair_damping.resize(np); out_.pair_slip.resize(np); out_.pair_slip_power.resize(np); out_.pair_rate.resize(np);
-  out_.wall_force.resize(nw); out_.wall_history.resize(nw); out_.wall_energy.resize(nw);
-  out_.wall_damping.resize(nw); out_.wall_slip.resize(nw); out_.wall_slip_power.resize(nw); out_.wall_rate.resize(nw);
-  if (rotation_) {
-    out_.pair_torque_i.resize(np); out_.pair_torque_j.resize(np); out_.wall_torque.resize(nw);
-    out_.pair_damping_torque_i.resize(np); out_.pair_damping_torque_j.resize(np); out_.wall_damping_torque.resize(nw);
-  }
+  out_.pair_history.resize(np); out_.wall_history.resize(nw);
+  if (history_) { out_.pair_rate.resize(np); out_.wall_rate.resize(nw); }
 }
 
+// One sweep over the blocks of kBlock particles: each block handles the candidate pairs whose first particle it
+// owns (and those particles' walls), adds to its own particles directly and queues contributions to particles of
+// later blocks. Blocks are fixed (not per thread), and queued contributions are applied block by block in order
+// afterwards, so every particle's sum is formed in the same order for any number of threads: trajectories are
+// bitwise identical at 1 and 2 threads.
 template <class Law, bool Rot>
-void DemSystem::pair_loop(const StateView& s, double h) {
-  const std::size_t np = pairs_.size();
-  const Vec3* x = s.x; const Vec3* v = s.v; const Vec3* w = s.w; const auto& act = state_.active;
-  const auto& rad = props_.radius; const auto& mass = props_.mass; const auto& mat = props_.material;
-  const bool periodic = box_.any();
-  OverlapMax best;
-  std::size_t touching = 0, shortened = 0;
-#pragma omp parallel if (np >= kParallelMin)
-  {
-    OverlapMax mine;
-    std::size_t my_touching = 0, my_shortened = 0;
-#pragma omp for schedule(static)
-    for (std::size_t p = 0; p < np; ++p) {
-      const std::uint32_t i = pairs_.first[p], j = pairs_.second[p];
-      const Vec3 d = periodic ? box_.min_image(x[i] - x[j]) : x[i] - x[j];
-      const double rsum = rad[i] + rad[j];
-      const double dist2 = norm2(d);
-      if (!act[i] || !act[j] || dist2 >= rsum * rsum) {
-        // Open: only the flag, the history (reset) and its rate are written; consumers skip the other slots.
-        out_.pair_touch[p] = 0;
-        if (history_) { out_.pair_history[p] = {}; out_.pair_rate[p] = {}; }
-        continue;
-      }
-      out_.pair_touch[p] = 1;
-      ++my_touching;
-      ContactGeometry g;
-      const double dist = std::sqrt(dist2);
-      g.n = d * (1.0 / dist);
-      g.overlap = rsum - dist;
-      g.r_eff = rad[i] * rad[j] / rsum;
-      g.m_eff = mass[i] * mass[j] / (mass[i] + mass[j]);
-      g.v_rel = v[i] - v[j];
-      if constexpr (Rot) {
-        g.arm_i = -(rad[i] - 0.5 * g.overlap) * g.n;
-        g.arm_j = (rad[j] - 0.5 * g.overlap) * g.n;
-        g.v_rel += cross(w[i], g.arm_i) - cross(w[j], g.arm_j);
-        g.w_rel = w[i] - w[j];
-      }
-      g.v_n = dot(g.v_rel, g.n);
-      g.v_t = g.v_rel - g.v_n * g.n;
-      const PairParams& pp = table_.params[table_.lookup(mat[i], mat[j])];
-      const ContactResult r = evaluate_contact<Law, Rot>(pp, g, s.pair_hist[p], h);
-      out_.pair_force[p] = r.force;
-      out_.pair_history[p] = r.history;
-      out_.pair_energy[p] = r.energy;
-      out_.pair_damping[p] = r.damping_force;
-      out_.pair_slip[p] = r.slip_loss;
-      out_.pair_slip_power[p] = r.slip_power;
-      if (history_) out_.pair_rate[p] = g.v_t;
-      my_shortened += r.shortened;
-      if constexpr (Rot) {
-        out_.pair_torque_i[p] = r.torque_i; out_.pair_torque_j[p] = r.torque_j;
-        out_.pair_damping_torque_i[p] = r.damping_torque_i; out_.pair_damping_torque_j[p] = r.damping_torque_j;
-      }
-      const double ratio = g.overlap / std::min(rad[i], rad[j]);
-      if (ratio > mine.ratio) mine.take(ratio, rad[i] <= rad[j] ? i : j);
-    }
-#pragma omp critical
-    {
-      best.take(mine.ratio, mine.particle);
-      touching += my_touching;
-      shortened += my_shortened;
-    }
-  }
-  out_.max_overlap_ratio = best.ratio;
-  out_.max_overlap_particle = best.particle;
-  out_.touching = touching;
-  out_.touching_pairs = touching;
-  out_.shortened = shortened;
-}
-
-template <class Law, bool Rot>
-void DemSystem::wall_loop(const StateView& s, double h) {
-  const std::size_t nw = wall_pairs_.size();
-  const Vec3* x = s.x; const Vec3* v = s.v; const Vec3* w = s.w; const auto& act = state_.active;
-  const auto& rad = props_.radius; const auto& mass = props_.mass; const auto& mat = props_.material;
-  OverlapMax best{out_.max_overlap_ratio, out_.max_overlap_particle};
-  std::size_t touching = 0, shortened = 0;
-#pragma omp parallel if (nw >= kParallelMin)
-  {
-    OverlapMax mine;
-    std::size_t my_touching = 0, my_shortened = 0;
-#pragma omp for schedule(static)
-    for (std::size_t q = 0; q < nw; ++q) {
-      const std::uint32_t i = wall_pairs_.first[q];
-      const PlaneWall& wall = scene_.walls[wall_pairs_.second[q]];
-      const double dist = dot(x[i] - wall.point, wall.normal);
-      if (!act[i] || dist >= rad[i]) {
-        out_.wall_touch[q] = 0;
-        if (history_) { out_.wall_history[q] = {}; out_.wall_rate[q] = {}; }
-        continue;
-      }
-      out_.wall_touch[q] = 1;
-      ++my_touching;
-      ContactGeometry g;
-      g.n = wall.normal;
-      g.overlap = rad[i] - dist;
-      g.r_eff = rad[i];
-      g.m_eff = mass[i];
-      g.v_rel = v[i];
-      if constexpr (Rot) {
-        g.arm_i = -dist * g.n;
-        g.v_rel += cross(w[i], g.arm_i);
-        g.w_rel = w[i];
-      }
-      g.v_n = dot(g.v_rel, g.n);
-      g.v_t = g.v_rel - g.v_n * g.n;
-      const PairParams& pp = table_.params[table_.lookup(mat[i], wall.material)];
-      const ContactResult r = evaluate_contact<Law, Rot>(pp, g, s.wall_hist[q], h);
-      out_.wall_force[q] = r.force;
-      out_.wall_history[q] = r.history;
-      out_.wall_energy[q] = r.energy;
-      out_.wall_damping[q] = r.damping_force;
-      out_.wall_slip[q] = r.slip_loss;
-      out_.wall_slip_power[q] = r.slip_power;
-      if (history_) out_.wall_rate[q] = g.v_t;
-      my_shortened += r.shortened;
-      if constexpr (Rot) { out_.wall_torque[q] = r.torque_i; out_.wall_damping_torque[q] = r.damping_torque_i; }
-      const double ratio = g.overlap / rad[i];
-      if (ratio > mine.ratio) mine.take(ratio, i);
-    }
-#pragma omp critical
-    {
-      best.take(mine.ratio, mine.particle);
-      touching += my_touching;
-      shortened += my_shortened;
-    }
-  }
-  out_.max_overlap_ratio = best.ratio;
-  out_.max_overlap_particle = best.particle;
-  out_.touching += touching;
-  out_.shortened += shortened;
-}
-
-void DemSystem::reduce(const StateView& sv) {
+void DemSystem::sweep(const StateView& s, double h) {
   const std::size_t n = state_.size();
-  const Vec3 g = scene_.simulator.external_acceleration;
-  const bool rot = rotation_;
-#pragma omp parallel for schedule(static) if (n >= kParallelMin)
-  for (std::size_t k = 0; k < n; ++k) {
-    Vec3 f{}, m{}, fd{}, md{};
-    double slip = 0, slip_power = 0;
-    if (state_.active[k]) {
-      f = props_.mass[k] * g;
-      for (std::uint32_t p = first_offsets_[k]; p < first_offsets_[k + 1]; ++p) {
-        if (!out_.pair_touch[p]) continue;
-        f += out_.pair_force[p];
-        fd += out_.pair_damping[p];
-        if (rot) { m += out_.pair_torque_i[p]; md += out_.pair_damping_torque_i[p]; }
-        slip += 0.5 * out_.pair_slip[p];
-        slip_power += 0.5 * out_.pair_slip_power[p];
+  const std::size_t nb = (n + kBlock - 1) / kBlock;
+  if (crossings_.size() < nb) crossings_.resize(nb);
+  const Vec3* x = s.x; const Vec3* v = s.v; const Vec3* w = s.w; const auto& act = state_.active;
+  const auto& rad = props_.radius; const auto& mass = props_.mass; const auto& mat = props_.material;
+  const Vec3 gravity = scene_.simulator.external_acceleration;
+  const bool periodic = box_.any();
+  ForceOutput& o = out_;
+  OverlapMax best;
+  std::size_t touching = 0, touching_pairs = 0, shortened = 0;
+#pragma omp parallel if (nb > 1)
+  {
+    OverlapMax mine;
+    std::size_t my_touch = 0, my_pairs = 0, my_short = 0;
+#pragma omp for schedule(static)
+    for (std::size_t b = 0; b < nb; ++b) {
+      const std::size_t k0 = b * kBlock, k1 = std::min(n, k0 + kBlock);
+      std::vector<Crossing>& queue = crossings_[b];
+      queue.clear();
+      for (std::size_t k = k0; k < k1; ++k) {
+        o.force[k] = act[k] ? mass[k] * gravity : Vec3{};
+        o.damping_force[k] = {};
+        if constexpr (Rot) { o.torque[k] = {}; o.damping_torque[k] = {}; }
+        o.slip[k] = 0; o.slip_power[k] = 0; o.energy[k] = 0;
       }
-      for (std::uint32_t s = second_offsets_[k]; s < second_offsets_[k + 1]; ++s) {
-        const std::uint32_t p = second_index_[s];
-        if (!out_.pair_touch[p]) continue;
-        f -= out_.pair_force[p];
-        fd -= out_.pair_damping[p];
-        if (rot) { m += out_.pair_torque_j[p]; md += out_.pair_damping_torque_j[p]; }
-        slip += 0.5 * out_.pair_slip[p];
-        slip_power += 0.5 * out_.pair_slip_power[p];
+      for (std::uint32_t p = first_offsets_[k0]; p < first_offsets_[k1]; ++p) {
+        const std::uint32_t i = pairs_.first[p], j = pairs_.second[p];
+        const Vec3 d = periodic ? box_.min_image(x[i] - x[j]) : x[i] - x[j];
+        const double rsum = rad[i] + rad[j];
+        const double dist2 = norm2(d);
+        if (!act[i] || !act[j] || dist2 >= rsum * rsum) {
+          o.pair_touch[p] = 0;
+          if (history_) { o.pair_history[p] = {}; o.pair_rate[p] = {}; }
+          continue;
+        }
+        o.pair_touch[p] = 1;
+        ++my_pairs;
+        ContactGeometry g;
+        const double dist = std::sqrt(dist2);
+        g.n = d * (1.0 / dist);
+        g.overlap = rsum - dist;
+        g.r_eff = rad[i] * rad[j] / rsum;
+        g.m_eff = mass[i] * mass[j] / (mass[i] + mass[j]);
+        g.v_rel = v[i] - v[j];
+        if constexpr (Rot) {
+          g.arm_i = -(rad[i] - 0.5 * g.overlap) * g.n;
+          g.arm_j = (rad[j] - 0.5 * g.overlap) * g.n;
+          g.v_rel += cross(w[i], g.arm_i) - cross(w[j], g.arm_j);
+          g.w_rel = w[i] - w[j];
+        }
+        g.v_n = dot(g.v_rel, g.n);
+        g.v_t = g.v_rel - g.v_n * g.n;
+        const PairParams& pp = table_.params[table_.lookup(mat[i], mat[j])];
+        const ContactResult r = evaluate_contact<Law, Rot>(pp, g, s.pair_hist[p], h);
+        o.pair_history[p] = r.history;
+        if (history_) o.pair_rate[p] = g.v_t;
+        my_short += r.shortened;
+        const double ratio = g.overlap / std::min(rad[i], rad[j]);
+        if (ratio > mine.ratio) mine.take(ratio, rad[i] <= rad[j] ? i : j);
+        // particle i is this block's
+        o.force[i] += r.force;
+        o.damping_force[i] += r.damping_force;
+        if constexpr (Rot) { o.torque[i] += r.torque_i; o.damping_torque[i] += r.damping_torque_i; }
+        o.slip[i] += 0.5 * r.slip_loss; o.slip_power[i] += 0.5 * r.slip_power; o.energy[i] += 0.5 * r.energy;
+        if (j < k1) {
+          o.force[j] -= r.force;
+          o.damping_force[j] -= r.damping_force;
+          if constexpr (Rot) { o.torque[j] += r.torque_j; o.damping_torque[j] += r.damping_torque_j; }
+          o.slip[j] += 0.5 * r.slip_loss; o.slip_power[j] += 0.5 * r.slip_power; o.energy[j] += 0.5 * r.energy;
+        } else {
+          queue.push_back({j, -r.force, r.torque_j, -r.damping_force, r.damping_torque_j, 0.5 * r.slip_loss,
+                           0.5 * r.slip_power, 0.5 * r.energy});
+        }
       }
-      for (std::uint32_t q = wall_offsets_[k]; q < wall_offsets_[k + 1]; ++q) {
-        if (!out_.wall_touch[q]) continue;
-        f += out_.wall_force[q];
-        fd += out_.wall_damping[q];
-        if (rot) { m += out_.wall_torque[q]; md += out_.wall_damping_torque[q]; }
-        slip += out_.wall_slip[q];
-        slip_power += out_.wall_slip_power[q];
+      for (std::uint32_t q = wall_offsets_[k0]; q < wall_offsets_[k1]; ++q) {
+        const std::uint32_t i = wall_pairs_.first[q];
+        const PlaneWall& wall = scene_.walls[wall_pairs_.second[q]];
+        const double dist = dot(x[i] - wall.point, wall.normal);
+        if (!act[i] || dist >= rad[i]) {
+          o.wall_touch[q] = 0;
+          if (history_) { o.wall_history[q] = {}; o.wall_rate[q] = {}; }
+          continue;
+        }
+        o.wall_touch[q] = 1;
+        ++my_touch;
+        ContactGeometry g;
+        g.n = wall.normal;
+        g.overlap = rad[i] - dist;
+        g.r_eff = rad[i];
+        g.m_eff = mass[i];
+        g.v_rel = v[i];
+        if constexpr (Rot) {
+          g.arm_i = -dist * g.n;
+          g.v_rel += cross(w[i], g.arm_i);
+          g.w_rel = w[i];
+        }
+        g.v_n = dot(g.v_rel, g.n);
+        g.v_t = g.v_rel - g.v_n * g.n;
+        const PairParams& pp = table_.params[table_.lookup(mat[i], wall.material)];
+        const ContactResult r = evaluate_contact<Law, Rot>(pp, g, s.wall_hist[q], h);
+        o.wall_history[q] = r.history;
+        if (history_) o.wall_rate[q] = g.v_t;
+        my_short += r.shortened;
+        const double ratio = g.overlap / rad[i];
+        if (ratio > mine.ratio) mine.take(ratio, i);
+        o.force[i] += r.force;
+        o.damping_force[i] += r.damping_force;
+        if constexpr (Rot) { o.torque[i] += r.torque_i; o.damping_torque[i] += r.damping_torque_i; }
+        o.slip[i] += r.slip_loss; o.slip_power[i] += r.slip_power; o.energy[i] += r.energy;
       }
     }
-    out_.force[k] = f;
-    out_.damping_force[k] = fd;
-    if (rot) { out_.torque[k] = m; out_.damping_torque[k] = md; }
-    out_.slip[k] = slip;
-    out_.power[k] = slip_power - dot(fd, sv.v[k]) - (rot ? dot(md, sv.w[k]) : 0.0);
+#pragma omp critical
+    {
+      best.take(mine.ratio, mine.particle);
+      touching += my_touch + my_pairs;
+      touching_pairs += my_pairs;
+      shortened += my_short;
+    }
   }
+  // Contributions across blocks, in block order (serial: a fraction of the pairs).
+  for (std::size_t b = 0; b < nb; ++b)
+    for (const Crossing& c : crossings_[b]) {
+      o.force[c.j] += c.f;
+      o.damping_force[c.j] += c.fd;
+      if constexpr (Rot) { o.torque[c.j] += c.t; o.damping_torque[c.j] += c.td; }
+      o.slip[c.j] += c.slip; o.slip_power[c.j] += c.slip_power; o.energy[c.j] += c.energy;
+    }
+  // Dissipation rate per particle (the RK path books it), from the dissipative forces and the sliding power.
+#pragma omp parallel for schedule(static) if (n >= kParallelMin)
+  for (std::size_t k = 0; k < n; ++k)
+    o.power[k] = o.slip_power[k] - dot(o.damping_force[k], v[k]) - (Rot ? dot(o.damping_torque[k], w[k]) : 0.0);
+  o.max_overlap_ratio = best.ratio;
+  o.max_overlap_particle = best.particle;
+  o.touching = touching;
+  o.touching_pairs = touching_pairs;
+  o.shortened = shortened;
 }
 
 StateView DemSystem::view() const {
@@ -308,16 +264,12 @@ void DemSystem::compute_forces(double h) { compute_forces(view(), h); }
 
 void DemSystem::compute_forces(const StateView& s, double h) {
   if (mixed_models_) {
-    if (rotation_) { pair_loop<MixedNormal, true>(s, h); wall_loop<MixedNormal, true>(s, h); }
-    else { pair_loop<MixedNormal, false>(s, h); wall_loop<MixedNormal, false>(s, h); }
+    if (rotation_) sweep<MixedNormal, true>(s, h); else sweep<MixedNormal, false>(s, h);
   } else if (table_.any_model(ContactModel::Linear)) {
-    if (rotation_) { pair_loop<LinearNormal, true>(s, h); wall_loop<LinearNormal, true>(s, h); }
-    else { pair_loop<LinearNormal, false>(s, h); wall_loop<LinearNormal, false>(s, h); }
+    if (rotation_) sweep<LinearNormal, true>(s, h); else sweep<LinearNormal, false>(s, h);
   } else {
-    if (rotation_) { pair_loop<HertzNormal, true>(s, h); wall_loop<HertzNormal, true>(s, h); }
-    else { pair_loop<HertzNormal, false>(s, h); wall_loop<HertzNormal, false>(s, h); }
+    if (rotation_) sweep<HertzNormal, true>(s, h); else sweep<HertzNormal, false>(s, h);
   }
-  reduce(s);
 }
 
 void DemSystem::commit_history() {
@@ -352,10 +304,7 @@ Energies DemSystem::energies() const {
     e.kinetic_translational += 0.5 * props_.mass[i] * norm2(state_.v[i]);
     if (rotation_) e.kinetic_rotational += 0.5 / props_.inv_inertia[i] * norm2(state_.w[i]);
   }
-  for (std::size_t p = 0; p < out_.pair_energy.size(); ++p)
-    if (out_.pair_touch[p]) e.elastic += out_.pair_energy[p];
-  for (std::size_t q = 0; q < out_.wall_energy.size(); ++q)
-    if (out_.wall_touch[q]) e.elastic += out_.wall_energy[q];
+  for (double u : out_.energy) e.elastic += u;
   e.removed = removed_;
   return e;
 }

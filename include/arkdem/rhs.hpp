@@ -37,23 +37,32 @@ struct StateView {
 };
 
 struct ForceOutput {
-  std::vector<Vec3> force, torque;                  // per particle (torque empty without rotation)
+  // per particle
+  std::vector<Vec3> force, torque;                  // torque empty without rotation
   std::vector<Vec3> damping_force, damping_torque;  // their dissipative (viscous, rolling) parts
-  std::vector<double> slip;                         // per particle: J lost to Coulomb slip in this evaluation
-  std::vector<double> power;                        // per particle: dissipation rate (viscous, rolling, sliding), W
-  // per candidate pair / wall pair; slots of open contacts (touch = 0) other than history and rate are stale
-  std::vector<std::uint8_t> pair_touch, wall_touch;
-  std::vector<Vec3> pair_force, pair_torque_i, pair_torque_j, pair_history;
-  std::vector<Vec3> pair_damping, pair_damping_torque_i, pair_damping_torque_j;
-  std::vector<double> pair_energy, pair_slip, pair_slip_power;
-  std::vector<Vec3> pair_rate;  // d(history)/dt = v_t, the RK formulation's rate of the history
-  std::vector<Vec3> wall_force, wall_torque, wall_history, wall_damping, wall_damping_torque, wall_rate;
-  std::vector<double> wall_energy, wall_slip, wall_slip_power;
-  std::size_t shortened = 0;     // springs shortened by the Coulomb limit in this evaluation
+  std::vector<double> slip;                         // J lost to Coulomb slip in this evaluation (history over h)
+  std::vector<double> slip_power;                   // W, sliding dissipation rate (RK formulation)
+  std::vector<double> energy;                       // share of the elastic energy of its contacts (half a pair's)
+  std::vector<double> power;                        // dissipation rate (viscous, rolling, sliding), W
+  // per candidate pair / wall pair
+  std::vector<std::uint8_t> pair_touch, wall_touch;  // 1 while the contact is closed
+  std::vector<Vec3> pair_history, wall_history;      // new tangential histories (0 for open contacts)
+  std::vector<Vec3> pair_rate, wall_rate;            // d(history)/dt = v_t (only with history)
   double max_overlap_ratio = 0;  // max overlap / smaller radius
   std::int64_t max_overlap_particle = -1;
-  std::size_t touching = 0;      // contacts with positive overlap (particle and wall)
+  std::size_t touching = 0;        // contacts with positive overlap (particle and wall)
   std::size_t touching_pairs = 0;  // of which particle-particle
+  std::size_t shortened = 0;       // springs shortened by the Coulomb limit in this evaluation
+};
+
+// Particles per block of the force sweep (fixed, so that results do not depend on the thread count).
+inline constexpr std::size_t kBlock = 2048;
+
+// A contact's contribution to a particle of a later block, applied after the parallel sweep in a fixed order.
+struct Crossing {
+  std::uint32_t j;
+  Vec3 f, t, fd, td;
+  double slip, slip_power, energy;
 };
 
 class DemSystem {
@@ -100,9 +109,7 @@ class DemSystem {
   std::vector<double>& dissipated() { return dissipated_; }
 
  private:
-  template <class Law, bool Rot> void pair_loop(const StateView& s, double h);
-  template <class Law, bool Rot> void wall_loop(const StateView& s, double h);
-  void reduce(const StateView& s);
+  template <class Law, bool Rot> void sweep(const StateView& s, double h);
 
   Scene scene_;
   PairTable table_;
@@ -119,8 +126,8 @@ class DemSystem {
   double skin_ = 0;
   PairList pairs_, wall_pairs_;
   std::vector<Vec3> pair_hist_, wall_hist_;
-  std::vector<std::uint32_t> second_offsets_, second_index_;  // incidence of particles as `second`
-  std::vector<std::uint32_t> first_offsets_, wall_offsets_;
+  std::vector<std::uint32_t> first_offsets_, wall_offsets_;  // row starts per particle
+  std::vector<std::vector<Crossing>> crossings_;              // per block, reused (no allocation once grown)
   std::vector<Vec3> x_at_build_;
   std::size_t rebuilds_ = 0;
   ForceOutput out_;
