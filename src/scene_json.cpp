@@ -2,6 +2,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <filesystem>
 #include <fstream>
 #include <map>
 #include <nlohmann/json.hpp>
@@ -261,9 +262,57 @@ struct Parser {
     for (std::size_t k = 0; k < n; ++k) {
       const Node g = list.at(k);
       if (!g.raw().is_object()) g.fail("must be an object");
-      g["type"].one_of({"lattice"});
-      lattice(g);
+      if (g["type"].one_of({"lattice", "file"}) == "file") from_file(g);
+      else lattice(g);
     }
+  }
+
+  // Particles from a CSV file: columns id, x, y, z, vx, vy, vz, omegax, omegay, omegaz, radius ('#' comment lines
+  // and a header line starting with "id" are skipped). A relative path is relative to the scene file's folder.
+  void from_file(const Node& g) {
+    g.object({"type", "path", "material"});
+    std::filesystem::path path = g["path"].string();
+    if (path.is_relative()) {
+      const std::filesystem::path base = std::filesystem::path(origin).parent_path();
+      if (std::filesystem::exists(std::filesystem::path(origin))) path = base / path;
+    }
+    const int material = material_ref(g["material"], false);
+    std::ifstream in(path);
+    if (!in) g["path"].fail("cannot open '" + path.string() + "'");
+    std::string line;
+    std::size_t line_no = 0, made = 0;
+    while (std::getline(in, line)) {
+      ++line_no;
+      if (line.empty() || line[0] == '#' || line.rfind("id", 0) == 0) continue;
+      double v[11];
+      std::size_t k = 0, pos = 0;
+      while (k < 11 && pos <= line.size()) {
+        const std::size_t end = std::min(line.find(',', pos), line.size());
+        try {
+          std::size_t used = 0;
+          v[k] = std::stod(line.substr(pos, end - pos), &used);
+        } catch (...) {
+          break;
+        }
+        ++k;
+        pos = end + 1;
+      }
+      if (k != 11)
+        g["path"].fail(path.string() + " line " + std::to_string(line_no) +
+                       ": expected 11 comma-separated numbers (id, x, y, z, vx, vy, vz, omegax, omegay, omegaz, radius)");
+      for (double q : v)
+        if (!std::isfinite(q)) g["path"].fail(path.string() + " line " + std::to_string(line_no) + ": non-finite number");
+      if (!(v[10] > 0)) g["path"].fail(path.string() + " line " + std::to_string(line_no) + ": radius must be > 0");
+      Particle p;
+      p.position = {v[1], v[2], v[3]};
+      p.velocity = {v[4], v[5], v[6]};
+      p.angular_velocity = {v[7], v[8], v[9]};
+      p.radius = v[10];
+      p.material = material;
+      add_particle(p, g.path() + " (" + path.filename().string() + " line " + std::to_string(line_no) + ")");
+      ++made;
+    }
+    if (made == 0) g["path"].fail("'" + path.string() + "' holds no particles");
   }
 
   // Lattice: `counts` unit cells per axis, `spacing` the nearest-neighbour centre distance.

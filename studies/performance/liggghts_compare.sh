@@ -2,7 +2,9 @@
 # arkdem against LIGGGHTS on the peer scene (physics-references.md), the two codes alternated, REPS repetitions,
 # medians and ranges of the loop time, particle-steps/s, the ratio arkdem/LIGGGHTS, and the final particle contacts
 # per particle of both (they must agree within 10 %: the check that the scenes are the same).
-# usage: studies/performance/liggghts_compare.sh [REPS] [STEPS] [SIZES...]   sizes: 1e3 1e4 1e5 1e6 (default 1e3 1e4 1e5)
+# usage: studies/performance/liggghts_compare.sh [REPS] [STEPS] [SIZES...]
+#   sizes: 1e3 1e4 1e5 1e6 (the lattice start), dense1e4 dense1e5 (the settled beds of ../shared/data);
+#   default 1e3 1e4 1e5 dense1e4 dense1e5
 # Writes out/performance/liggghts_compare.csv and the chart out/performance/liggghts_compare.png.
 set -euo pipefail
 cd "$(dirname "$0")/../.."
@@ -10,7 +12,8 @@ reps=${1:-3}
 steps=${2:-2000}
 shift $(( $# > 2 ? 2 : $# )) || true
 sizes=("$@")
-[ ${#sizes[@]} -gt 0 ] || sizes=(1e3 1e4 1e5)
+[ ${#sizes[@]} -gt 0 ] || sizes=(1e3 1e4 1e5 dense1e4 dense1e5)
+shared=$(cd "$(dirname "$0")/../../../shared" 2>/dev/null && pwd || true)
 if ! command -v liggghts >/dev/null; then
   SUDO=""; [ "$(id -u)" -ne 0 ] && SUDO="sudo"
   $SUDO apt-get update -qq && DEBIAN_FRONTEND=noninteractive $SUDO apt-get install -y -qq liggghts >/dev/null
@@ -19,27 +22,39 @@ export OMPI_ALLOW_RUN_AS_ROOT=1 OMPI_ALLOW_RUN_AS_ROOT_CONFIRM=1 OMPI_MCA_btl_va
 exe=build/release/arkdem
 mkdir -p out/performance
 csv=out/performance/liggghts_compare.csv
-echo "N,threads,code,rep,loop_s,contacts_per_particle" > "$csv"
+echo "scene,threads,code,rep,steps,loop_s,contacts_per_particle" > "$csv"
 tmp=$(mktemp -d)
 trap 'rm -rf "$tmp"' EXIT
-dims() { case $1 in 1e3) echo "10 10 10";; 1e4) echo "20 20 25";; 1e5) echo "50 50 40";; 1e6) echo "100 100 100";; esac; }
+dims() { case $1 in 1e3) echo "10 10 10";; 1e4|dense1e4) echo "20 20 25";; 1e5|dense1e5) echo "50 50 40";; 1e6) echo "100 100 100";; esac; }
 for size in "${sizes[@]}"; do
   read -r nx ny nz <<<"$(dims "$size")"
   n=$((nx * ny * nz))
-  /usr/bin/python3 studies/performance/peer_scene.py "$nx" "$ny" "$nz" "$steps" verlet > "$tmp/s.json"
+  deck=studies/performance/peer_liggghts.in
+  extra=()
+  if [[ $size == dense* ]]; then
+    src="$shared/data/dense_${size#dense}.csv"
+    [ -f "$src" ] || { [ -f "$src.gz" ] && gunzip -c "$src.gz" > "$tmp/dense.csv" && src="$tmp/dense.csv"; }
+    [ -f "$src" ] || { echo "no dense bed for $size in $shared/data" >&2; continue; }
+    /usr/bin/python3 studies/performance/peer_scene.py --dense "$src" "$nx" "$ny" "$nz" "$steps" verlet > "$tmp/s.json"
+    /usr/bin/python3 studies/performance/csv_to_liggghts.py "$src" "$nx" "$ny" "$nz" > "$tmp/data.lmp"
+    deck=studies/performance/peer_liggghts_dense.in
+    extra=(-var data "$tmp/data.lmp")
+  else
+    /usr/bin/python3 studies/performance/peer_scene.py "$nx" "$ny" "$nz" "$steps" verlet > "$tmp/s.json"
+  fi
   for th in 1 2; do
     for rep in $(seq "$reps"); do
       out=$("$exe" run "$tmp/s.json" -o "$tmp/r.h5" --overwrite --threads "$th")
       t=$(sed -n 's/.*loop wall time: \([0-9.]*\) s.*/\1/p' <<<"$out")
       c=$(sed -n 's/.*(\([0-9.]*\) particle contacts per particle).*/\1/p' <<<"$out")
-      echo "$n,$th,arkdem,$rep,$t,$c" >> "$csv"
+      echo "$size,$th,arkdem,$rep,$steps,$t,$c" >> "$csv"
       if [ "$th" = 1 ]; then run=(liggghts); else run=(mpirun --oversubscribe -np "$th" liggghts); fi
-      log=$("${run[@]}" -in studies/performance/peer_liggghts.in -var nx "$nx" -var ny "$ny" -var nz "$nz" \
-              -var steps "$steps" -log none -echo none 2>&1)
+      log=$("${run[@]}" -in "$deck" -var nx "$nx" -var ny "$ny" -var nz "$nz" -var steps "$steps" "${extra[@]}" \
+              -log none -echo none 2>&1)
       t=$(sed -n 's/^Loop time of \([0-9.e+-]*\) on.*/\1/p' <<<"$log")
       c=$(awk -v n="$n" '$1 == '"$steps"' && NF == 4 {printf "%.4f", $4 / n}' <<<"$log")
-      echo "$n,$th,liggghts,$rep,$t,$c" >> "$csv"
+      echo "$size,$th,liggghts,$rep,$steps,$t,$c" >> "$csv"
     done
   done
 done
-/usr/bin/python3 studies/performance/compare_report.py "$csv" "$steps" out/performance/liggghts_compare.png
+/usr/bin/python3 studies/performance/compare_report.py "$csv" out/performance/liggghts_compare.png

@@ -7,11 +7,17 @@ frictional walls x = 0, nx s; y = 0, ny s; z = 0, (nz+2) s; gravity 9.81 along -
 for particles and walls alike; dt = 0.2 T_Rayleigh; skin 0.5 r; nothing saved during the run.
 
 usage: peer_scene.py NX NY NZ STEPS INTEGRATOR [NVECTOR] > scene.json
+       peer_scene.py --dense CSV NX NY NZ STEPS INTEGRATOR > scene.json   (the settled bed of ../shared/data)
 """
 import json
 import sys
 
-nx, ny, nz, steps = (int(a) for a in sys.argv[1:5])
+args = sys.argv[1:]
+dense = None
+if args[0] == "--dense":
+    dense, args = args[1], args[2:]
+nx, ny, nz, steps = (int(a) for a in args[0:4])
+sys.argv = [sys.argv[0]] + args
 integrator = sys.argv[5]
 nvector = sys.argv[6] if len(sys.argv) > 6 else "arkdem"
 s, r = 2.2e-3, 1e-3
@@ -39,4 +45,7 @@ scene = {
     "simulator": {"simulation_step": {"fraction_of_recommended": 0.2}, "saving_step": steps * dt,
                   "end_time": steps * dt, "external_acceleration": [0, 0, -9.81], "integrator": integ},
 }
+if dense:
+    # The settled bed: same material, law, walls (box 0..nx s, 0..ny s, 0..(nz+2) s) and step.
+    scene["generators"] = [{"type": "file", "path": dense, "material": "m"}]
 json.dump(scene, sys.stdout, indent=1)

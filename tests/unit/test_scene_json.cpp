@@ -1,4 +1,5 @@
 #include <gtest/gtest.h>
+#include <unistd.h>
 
 #include <cmath>
 #include <filesystem>
@@ -85,4 +86,29 @@ TEST(SceneJson, IntegratorOverrideIsRecordedInTheSceneAsRun) {
   EXPECT_EQ(s.simulator.integrator.name, "leapfrog");
   EXPECT_EQ(json::parse(s.source_json)["simulator"]["integrator"], "leapfrog");
   EXPECT_THROW(parse_scene(lattice_scene("sc", 2.2e-3).dump(), "x", "rk4"), SceneError);
+}
+
+TEST(SceneJson, FileGeneratorReadsTheDenseBedFormat) {
+  const auto dir = std::filesystem::temp_directory_path() / ("arkdem_csv_" + std::to_string(::getpid()));
+  std::filesystem::create_directories(dir);
+  std::ofstream(dir / "bed.csv") << "# comment\nid,x,y,z,vx,vy,vz,omegax,omegay,omegaz,radius\n"
+                                    "1,0.001,0.002,0.003,0.1,0,0,0,0,5,0.001\n2,0.004,0.002,0.003,0,0,0,0,0,0,0.0005\n";
+  json j{{"materials", {material("m", 2500, 1e7, 0.3)}}, {"interactions", {hertz("m", "m", 1.0)}},
+         {"generators", {{{"type", "file"}, {"path", "bed.csv"}, {"material", "m"}}}},
+         {"simulator", simulator(1e-6, 1e-5, 1e-4)}};
+  std::ofstream(dir / "scene.json") << j.dump();
+  const Scene s = load_scene_file((dir / "scene.json").string());
+  ASSERT_EQ(s.particles.size(), 2u);
+  EXPECT_DOUBLE_EQ(s.particles[0].position.z, 0.003);
+  EXPECT_DOUBLE_EQ(s.particles[0].angular_velocity.z, 5.0);
+  EXPECT_DOUBLE_EQ(s.particles[1].radius, 0.0005);
+  std::ofstream(dir / "bed.csv") << "1,0.001,0.002\n";
+  try {
+    load_scene_file((dir / "scene.json").string());
+    ADD_FAILURE() << "a short row must be rejected";
+  } catch (const SceneError& e) {
+    EXPECT_NE(std::string(e.what()).find("generators[0].path"), std::string::npos) << e.what();
+    EXPECT_NE(std::string(e.what()).find("line 1"), std::string::npos) << e.what();
+  }
+  std::filesystem::remove_all(dir);
 }

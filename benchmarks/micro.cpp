@@ -1,0 +1,83 @@
+// Google Benchmark micro-benchmarks (not tests): the contact kernel, the list build, one force sweep.
+//   build/release/benchmarks/arkdem_micro [--benchmark_filter=...]
+#include <benchmark/benchmark.h>
+
+#include <random>
+
+#include "arkdem/contact/contact.hpp"
+#include "arkdem/neighbor/cell_grid.hpp"
+#include "arkdem/rhs.hpp"
+#include "arkdem/scene_json.hpp"
+
+using namespace arkdem;
+
+namespace {
+
+void BM_HertzMindlinKernel(benchmark::State& st) {
+  PairParams p;
+  p.e_star = 5.5e6;
+  p.g_star = 2.1e6;
+  p.gamma = 0.39;
+  p.mu_s = 0.5;
+  std::mt19937_64 rng(1);
+  std::uniform_real_distribution<double> u(-1, 1);
+  std::vector<ContactGeometry> g(1024);
+  for (auto& c : g) {
+    c.n = {0, 0, 1};
+    c.overlap = 1e-6 * (1.5 + u(rng));
+    c.r_eff = 5e-4;
+    c.m_eff = 5e-6;
+    c.v_t = {0.01 * u(rng), 0.01 * u(rng), 0};
+    c.v_n = 0.01 * u(rng);
+    c.arm_i = {0, 0, -1e-3};
+    c.arm_j = {0, 0, 1e-3};
+  }
+  Vec3 xi{1e-7, 0, 0};
+  for (auto _ : st)
+    for (const auto& c : g) {
+      ContactResult r = evaluate_contact<HertzNormal, true>(p, c, xi, 1.7e-5);
+      benchmark::DoNotOptimize(r);
+    }
+  st.SetItemsProcessed(st.iterations() * g.size());
+}
+BENCHMARK(BM_HertzMindlinKernel);
+
+std::string peer_scene(int nx, int ny, int nz) {
+  return R"({"materials": [{"name": "m", "density": 2500, "youngs_modulus": 1e7, "poisson_ratio": 0.3}],
+    "interactions": [{"materials": ["m", "m"], "model": "hertz_mindlin", "restitution": 0.5, "sliding_friction": 0.5}],
+    "generators": [{"type": "lattice", "packing": "sc", "counts": [)" +
+         std::to_string(nx) + "," + std::to_string(ny) + "," + std::to_string(nz) +
+         R"(], "spacing": 1.99e-3, "origin": [1.1e-3, 1.1e-3, 1.1e-3], "radius": 1e-3, "material": "m",
+      "random_velocity": {"amplitude": 0.1, "kind": "sin_hash"}}],
+    "neighbor": {"skin": 5e-4},
+    "simulator": {"simulation_step": 1.7e-5, "saving_step": 1.7e-5, "end_time": 1.7e-5}})";
+}
+
+void BM_ListBuild(benchmark::State& st) {
+  const int n = static_cast<int>(st.range(0));
+  const Scene s = parse_scene(peer_scene(n, n, n), "bench");
+  std::vector<Vec3> x;
+  std::vector<double> r;
+  for (const auto& p : s.particles) { x.push_back(p.position); r.push_back(p.radius); }
+  std::vector<std::uint8_t> a(x.size(), 1);
+  PairList out;
+  for (auto _ : st) {
+    build_pairs_cell_grid(x, r, a, 5e-4, out);
+    benchmark::DoNotOptimize(out.first.data());
+  }
+  st.SetItemsProcessed(st.iterations() * x.size());
+}
+BENCHMARK(BM_ListBuild)->Arg(22)->Arg(46)->Unit(benchmark::kMillisecond);
+
+void BM_ForceSweep(benchmark::State& st) {
+  const int n = static_cast<int>(st.range(0));
+  DemSystem sys(parse_scene(peer_scene(n, n, n), "bench"));  // lattice at 1.99 mm: every neighbour touches
+  for (auto _ : st) sys.compute_forces(1.7e-5);
+  st.SetItemsProcessed(st.iterations() * sys.state().size());
+  st.counters["contacts/particle"] = 2.0 * sys.forces().touching_pairs / sys.state().size();
+}
+BENCHMARK(BM_ForceSweep)->Arg(22)->Arg(46)->Unit(benchmark::kMillisecond);
+
+}  // namespace
+
+BENCHMARK_MAIN();
