@@ -13,9 +13,9 @@
 
 namespace arkdem {
 
-// Loops shorter than this run on one thread: a parallel region costs more than it saves on a few hundred items.
+// Loops shorter than this run on one thread: a parallel region costs more than it saves on a thousand items (measured: 1e3 particles ran slower on 2 threads than on 1).
 // Results do not depend on it (every loop writes its own slots; reductions are order-independent or fixed-order).
-inline constexpr std::size_t kParallelMin = 512;
+inline constexpr std::size_t kParallelMin = 2048;
 
 struct Energies {
   double kinetic_translational = 0, kinetic_rotational = 0, elastic = 0, dissipated = 0, external_work = 0;

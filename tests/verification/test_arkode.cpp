@@ -202,7 +202,7 @@ TEST(ArkodeThreads, OneAndTwoThreadsBitwiseIdentical) {
   // Frictional pre-compressed lattice with walls: rebuilds (and so ERKStepResize) happen during the run.
   auto run = [](int threads) {
     omp_set_num_threads(threads);
-    json gen{{"type", "lattice"}, {"packing", "fcc"}, {"counts", {8, 8, 4}}, {"spacing", 1.99e-3},
+    json gen{{"type", "lattice"}, {"packing", "fcc"}, {"counts", {8, 8, 10}}, {"spacing", 1.99e-3},
              {"origin", {1.1e-3, 1.1e-3, 1.1e-3}}, {"radius", 1e-3}, {"material", "m"},
              {"random_velocity", {{"amplitude", 0.3}, {"seed", 3}}}};
     json j{{"materials", {material("m", 2500, 1e7, 0.3)}},
@@ -213,6 +213,7 @@ TEST(ArkodeThreads, OneAndTwoThreadsBitwiseIdentical) {
     Simulator s(make_scene(j));
     while (!s.finished()) EXPECT_FALSE(s.step());
     EXPECT_GT(s.system().rebuilds(), 1u);
+    EXPECT_GT(s.system().state().size(), kBlock);  // more than one block of the force sweep
     return s.system().state();
   };
   const int before = omp_get_max_threads();

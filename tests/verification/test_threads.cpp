@@ -13,13 +13,14 @@ using namespace arkdem::test;
 
 namespace {
 Scene frictional_walled_scene() {
-  // 2 x 1024 particles (fcc 8x8x4, pre-compressed by 0.5 %), two radii, friction and rolling resistance, gravity, a floor and a tilted wall.
-  json gen1{{"type", "lattice"}, {"packing", "fcc"}, {"counts", {8, 8, 4}}, {"spacing", 1.99e-3},
+  // 2 x 2048 particles (fcc 8x8x8, pre-compressed by 0.5 %: two blocks of the force sweep, so the parallel sweep and
+  // its cross-block queue run), two radii, friction and rolling resistance, gravity, a floor and a tilted wall.
+  json gen1{{"type", "lattice"}, {"packing", "fcc"}, {"counts", {8, 8, 8}}, {"spacing", 1.99e-3},
             {"origin", {1.1e-3, 1.1e-3, 1.1e-3}}, {"radius", 1e-3}, {"material", "m"},
             {"random_velocity", {{"amplitude", 0.3}, {"seed", 3}}}};
   json gen2 = gen1;
   gen2["radius"] = 0.8e-3;
-  gen2["origin"] = {1.1e-3, 1.1e-3, 14e-3};
+  gen2["origin"] = {1.1e-3, 1.1e-3, 26e-3};
   gen2["random_velocity"]["seed"] = 4;
   json j{{"materials", {material("m", 2500, 1e7, 0.3)}},
          {"interactions", {hertz("m", "m", 0.5, 0.5, 0.05), hertz("m", "rigid", 0.5, 0.5, 0.05)}},
@@ -39,7 +40,8 @@ State run_with(int threads) {
     EXPECT_FALSE(s.step());
     most = std::max(most, s.system().forces().touching);
   }
-  EXPECT_GT(most, 5000u);
+  EXPECT_GT(most, 10000u);
+  EXPECT_GE(s.system().state().size(), 2 * kBlock);  // two blocks: the parallel sweep and its cross-block queue run
   EXPECT_GT(s.system().rebuilds(), 1u);
   return s.system().state();
 }
