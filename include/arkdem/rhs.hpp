@@ -97,6 +97,8 @@ class DemSystem {
   // Committed tangential histories (aligned with pairs() and wall_pairs()).
   std::vector<Vec3>& pair_history() { return pair_hist_; }
   std::vector<Vec3>& wall_history() { return wall_hist_; }
+  const std::vector<Vec3>& pair_history() const { return pair_hist_; }
+  const std::vector<Vec3>& wall_history() const { return wall_hist_; }
   // Makes the histories computed by the last compute_forces() the committed ones.
   void commit_history();
   // Deactivates particles whose centre left the simulation domain; returns how many did.

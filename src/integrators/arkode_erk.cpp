@@ -78,19 +78,19 @@ void ArkodeErk::pack(double* y) const {
   std::memcpy(y + off_v_, s.v.data(), sizeof(Vec3) * n_);
   if (rot_) std::memcpy(y + off_w_, s.w.data(), sizeof(Vec3) * n_);
   if (hist_) {
-    std::memcpy(y + off_ph_, sys_.pairs().size() ? const_cast<DemSystem&>(sys_).pair_history().data() : nullptr, sizeof(Vec3) * np_);
-    std::memcpy(y + off_wh_, sys_.wall_pairs().size() ? const_cast<DemSystem&>(sys_).wall_history().data() : nullptr, sizeof(Vec3) * nw_);
+    if (np_) std::memcpy(y + off_ph_, sys_.pair_history().data(), sizeof(Vec3) * np_);
+    if (nw_) std::memcpy(y + off_wh_, sys_.wall_history().data(), sizeof(Vec3) * nw_);
   }
 }
 
 void ArkodeErk::unpack(const double* y) {
   State& s = sys_.state();
-  std::memcpy(s.x.data(), y, sizeof(Vec3) * n_);
-  std::memcpy(s.v.data(), y + off_v_, sizeof(Vec3) * n_);
-  if (rot_) std::memcpy(s.w.data(), y + off_w_, sizeof(Vec3) * n_);
+  std::memcpy(static_cast<void*>(s.x.data()), y, sizeof(Vec3) * n_);
+  std::memcpy(static_cast<void*>(s.v.data()), y + off_v_, sizeof(Vec3) * n_);
+  if (rot_) std::memcpy(static_cast<void*>(s.w.data()), y + off_w_, sizeof(Vec3) * n_);
   if (hist_) {
-    if (np_) std::memcpy(sys_.pair_history().data(), y + off_ph_, sizeof(Vec3) * np_);
-    if (nw_) std::memcpy(sys_.wall_history().data(), y + off_wh_, sizeof(Vec3) * nw_);
+    if (np_) std::memcpy(static_cast<void*>(sys_.pair_history().data()), y + off_ph_, sizeof(Vec3) * np_);
+    if (nw_) std::memcpy(static_cast<void*>(sys_.wall_history().data()), y + off_wh_, sizeof(Vec3) * nw_);
   }
 }
 
@@ -135,8 +135,8 @@ StateView ArkodeErk::view_of(const double* y) const {
   v.pair_hist = hist_ && np_ ? reinterpret_cast<const Vec3*>(y + off_ph_) : &none;
   v.wall_hist = hist_ && nw_ ? reinterpret_cast<const Vec3*>(y + off_wh_) : &none;
   if (!hist_) {  // frictionless: the kernels never read history, but keep valid pointers of the right length
-    v.pair_hist = const_cast<DemSystem&>(sys_).pair_history().data();
-    v.wall_hist = const_cast<DemSystem&>(sys_).wall_history().data();
+    v.pair_hist = sys_.pair_history().data();
+    v.wall_hist = sys_.wall_history().data();
   }
   return v;
 }
@@ -146,7 +146,6 @@ bool ArkodeErk::derivative(const double* y, double* ydot) const {
   const ParticleProps& p = sys_.props();
   const auto& act = sys_.state().active;
   const Vec3* v = reinterpret_cast<const Vec3*>(y + off_v_);
-  const Vec3* w = rot_ ? reinterpret_cast<const Vec3*>(y + off_w_) : nullptr;
   Vec3* dx = reinterpret_cast<Vec3*>(ydot);
   Vec3* dv = reinterpret_cast<Vec3*>(ydot + off_v_);
   Vec3* dw = rot_ ? reinterpret_cast<Vec3*>(ydot + off_w_) : nullptr;
@@ -167,7 +166,6 @@ bool ArkodeErk::derivative(const double* y, double* ydot) const {
       if (dw) dw[i] = {};
     }
   }
-  (void)w;
   if (hist_) {
     if (np_) std::memcpy(ydot + off_ph_, f.pair_rate.data(), sizeof(Vec3) * np_);
     if (nw_) std::memcpy(ydot + off_wh_, f.wall_rate.data(), sizeof(Vec3) * nw_);

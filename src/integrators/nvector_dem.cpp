@@ -31,7 +31,11 @@ double block_sum(sunindextype n, F f) {
     for (sunindextype i = 0; i < n; ++i) s += f(i);
     return s;
   }
-  std::vector<double> part(nb);
+  // Reused between calls (no allocation per reduction once grown). The calling thread's buffer is bound to a
+  // reference first: inside the parallel region every thread must write that one, not its own thread_local.
+  thread_local std::vector<double> buffer;
+  buffer.resize(nb);
+  std::vector<double>& part = buffer;
 #pragma omp parallel for schedule(static) if (n >= kParallel)
   for (sunindextype b = 0; b < nb; ++b) {
     double s = 0;
@@ -214,21 +218,23 @@ int linear_combination(int nv_in, double* c_in, N_Vector* x_in, N_Vector z) {
   const sunindextype n = L(z);
   double* zd = D(z);
   // ERKStep passes every coefficient of a stage row, zeros included (classic RK4: 6 of its 10 stage terms are
-  // zero); skipping them saves whole passes over the state.
-  std::vector<double> c_keep;
-  std::vector<N_Vector> x_keep;
-  c_keep.reserve(nv_in);
-  x_keep.reserve(nv_in);
+  // zero); skipping them saves whole passes over the state. ARKODE's arrays are left untouched (it reuses them);
+  // the kept terms go to stack arrays (no allocation), or to a heap copy beyond 64 terms (no table has that many).
+  double c_stack[64];
+  N_Vector x_stack[64];
+  std::vector<double> c_heap;
+  std::vector<N_Vector> x_heap;
+  double* c = c_stack;
+  N_Vector* x = x_stack;
+  if (nv_in > 64) { c_heap.resize(nv_in); x_heap.resize(nv_in); c = c_heap.data(); x = x_heap.data(); }
+  int nv = 0;
   for (int k = 0; k < nv_in; ++k)
-    if (c_in[k] != 0.0 || x_in[k] == z) { c_keep.push_back(c_in[k]); x_keep.push_back(x_in[k]); }
-  if (c_keep.empty()) { c_keep.push_back(0.0); x_keep.push_back(x_in[0]); }
-  const int nv = static_cast<int>(c_keep.size());
-  double* c = c_keep.data();
-  N_Vector* x = x_keep.data();
+    if (c_in[k] != 0.0 || x_in[k] == z) { c[nv] = c_in[k]; x[nv] = x_in[k]; ++nv; }
+  if (nv == 0) { c[0] = 0.0; x[0] = x_in[0]; nv = 1; }
   // One pass over up to 16 inputs (z may be one of them: each entry is read before it is written).
   // Longer combinations (only the 13-stage Fehlberg table) accumulate in a scratch array first.
   constexpr int kMax = 16;
-  std::vector<double> scratch;
+  thread_local std::vector<double> scratch;
   double* out = zd;
   if (nv > kMax) { scratch.assign(n, 0.0); out = scratch.data(); }
   for (int k0 = 0; k0 < nv; k0 += kMax) {
