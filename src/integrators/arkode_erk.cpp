@@ -40,10 +40,6 @@ ArkodeErk::ArkodeErk(DemSystem& sys, const IntegratorSettings& settings, double 
   power_prev_ = sys.forces().power;
   create(0.0);
   // The forces of the initial state (computed by DemSystem) serve the first stage of the first step.
-  const double* y = N_VGetArrayPointer(y_);
-  cache_y_.assign(y, y + length_);
-  cache_f_.resize(length_);
-  derivative(y, cache_f_.data());
   cache_t_ = 0.0;
   cache_valid_ = true;
 }
@@ -192,10 +188,16 @@ int ArkodeErk::post_callback(double t, N_Vector y, void* self) {
 int ArkodeErk::rhs(double t, N_Vector yv, N_Vector ydotv) {
   const double* y = N_VGetArrayPointer(yv);
   double* ydot = N_VGetArrayPointer(ydotv);
-  if (cache_valid_ && t == cache_t_ && std::memcmp(y, cache_y_.data(), sizeof(double) * length_) == 0) {
-    std::memcpy(ydot, cache_f_.data(), sizeof(double) * length_);
-    return 0;
+  // First stage of a step: ERKStep evaluates f at (t_n, y_n), the state post() has just evaluated, and no other
+  // evaluation happens in between, so the rates come from the force output as it stands. (A rejected adaptive
+  // step retries from the same (t_n, y_n).) Keyed by t; every change of the state between steps clears it.
+  if (cache_valid_ && t == cache_t_) {
+#ifndef NDEBUG
+    sys_.compute_forces(view_of(y), 0.0);  // debug builds recompute instead: a test difference would expose a miss
+#endif
+    return derivative(y, ydot) ? 0 : -1;
   }
+  cache_valid_ = false;
   sys_.compute_forces(view_of(y), 0.0);
   ++evaluations_;
   if (!derivative(y, ydot)) return -1;  // fatal: non-finite values
@@ -228,10 +230,7 @@ int ArkodeErk::post(double t, N_Vector yv) {
   for (std::size_t i = 0; i < n_; ++i) diss[i] += 0.5 * h * (power_prev_[i] + p[i]);
   power_prev_ = p;
   t_prev_ = t;
-  // The next step's first stage.
-  cache_y_.assign(y, y + length_);
-  cache_f_.resize(length_);
-  derivative(y, cache_f_.data());
+  // The force output now describes (t, y): it serves the next step's first stage.
   cache_t_ = t;
   cache_valid_ = true;
   return 0;

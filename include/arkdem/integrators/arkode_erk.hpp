@@ -7,8 +7,8 @@
 // History is part of y (its rate is the relative tangential velocity), so no stage ever writes committed
 // history. After each accepted step the post-processing function commits it: rotates it into the tangent plane and
 // applies the Coulomb limit (a projection, as in the Verlet loop). That function also evaluates f at the new
-// state; the result serves the next step's first stage (a cache keyed by t and a byte comparison of y), which
-// also works around the 6.4.1 FSAL bug: with a post-processing function registered, ERKStep recomputes the first
+// state; the force output it leaves serves the next step's first stage (ERKStep evaluates that stage at the same
+// (t_n, y_n) and nothing is evaluated in between), which also works around the 6.4.1 FSAL bug: with a post-processing function registered, ERKStep recomputes the first
 // stage instead of reusing the last one of a table that only looks FSAL (c_s = 1).
 // The contact set changes only between steps of the simulator loop: after a neighbour rebuild y is resized
 // (ERKStepResize) to the new number of candidate pairs, histories following their pairs.
@@ -64,8 +64,7 @@ class ArkodeErk final : public Integrator {
   bool rot_ = false, hist_ = false;
   double t_ = 0, h_fixed_ = 0;
   std::uint64_t evaluations_ = 1;
-  // first-stage cache
-  std::vector<double> cache_y_, cache_f_;
+  // first stage served by the post-step evaluation (see rhs())
   double cache_t_ = 0;
   bool cache_valid_ = false;
   // dissipation: trapezoid of the per-particle dissipation rate over each accepted step
