@@ -49,10 +49,11 @@ int cmd_run(const std::string& scene_path, const std::string& out, const std::st
   opts.stop = &g_stop;
   const auto& sys = sim.system();
   if (!quiet) {
-    std::printf("arkdem %s: %zu particles, %zu walls, %s%s, dt = %.4e s, %llu steps to t = %.4e s, %d thread(s)\n",
-                arkdem::kVersion, sys.state().size(), scene.walls.size(), scene.simulator.integrator.name.c_str(),
-                scene.simulator.integrator.adaptive ? " (adaptive)" : "", sim.step_size(),
-                static_cast<unsigned long long>(sim.total_steps()), scene.simulator.end_time, omp_get_max_threads());
+    std::printf("arkdem %s: %zu particles, %zu walls, %s%s, dt = %.4e s, %llu steps to t = %.4e s, skin %.4g m, "
+                "%d thread(s)\n", arkdem::kVersion, sys.state().size(), scene.walls.size(),
+                scene.simulator.integrator.name.c_str(), scene.simulator.integrator.adaptive ? " (adaptive)" : "",
+                sim.step_size(), static_cast<unsigned long long>(sim.total_steps()), scene.simulator.end_time,
+                sys.skin(), omp_get_max_threads());
     std::fflush(stdout);
   }
   const arkdem::RunSummary r = sim.run(&writer, opts);
