@@ -26,7 +26,8 @@ struct OverlapMax {
 };
 }  // namespace
 
-DemSystem::DemSystem(const Scene& scene) : scene_(scene), table_(build_pair_table(scene)) {
+DemSystem::DemSystem(Scene scene_in) : scene_(std::move(scene_in)), table_(build_pair_table(scene_)) {
+  const Scene& scene = scene_;
   const std::size_t n = scene.particles.size();
   props_.radius.resize(n); props_.mass.resize(n); props_.inv_mass.resize(n); props_.inv_inertia.resize(n);
   props_.material.resize(n);

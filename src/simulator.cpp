@@ -18,10 +18,9 @@ std::string Instability::message() const {
   return o.str();
 }
 
-Simulator::Simulator(const Scene& scene)
-    : sys_(scene), dt_(scene.simulator.simulation_step) {
-  integrator_ = make_integrator(scene.simulator.integrator, sys_, dt_);
-  const double end = scene.simulator.end_time;
+Simulator::Simulator(Scene scene_in) : sys_(std::move(scene_in)), dt_(sys_.scene().simulator.simulation_step) {
+  integrator_ = make_integrator(sys_.scene().simulator.integrator, sys_, dt_);
+  const double end = sys_.scene().simulator.end_time;
   const double q = end / dt_;
   n_total_ = static_cast<std::uint64_t>(std::ceil(q - 1e-9 * std::max(1.0, q)));
   if (n_total_ == 0) n_total_ = 1;

@@ -40,8 +40,9 @@ int cmd_run(const std::string& scene_path, const std::string& out, const std::st
     return 2;
   }
   if (threads > 0) omp_set_num_threads(threads);
-  arkdem::Simulator sim(scene);
-  arkdem::ResultWriter writer(out, sim.system(), scene.simulator.integrator.name, sim.step_size());
+  arkdem::Simulator sim(std::move(scene));
+  const arkdem::Scene& sc = sim.system().scene();
+  arkdem::ResultWriter writer(out, sim.system(), sc.simulator.integrator.name, sim.step_size());
   std::signal(SIGINT, on_signal);
   std::signal(SIGTERM, on_signal);
   arkdem::RunOptions opts;
@@ -50,9 +51,9 @@ int cmd_run(const std::string& scene_path, const std::string& out, const std::st
   const auto& sys = sim.system();
   if (!quiet) {
     std::printf("arkdem %s: %zu particles, %zu walls, %s%s, dt = %.4e s, %llu steps to t = %.4e s, skin %.4g m, "
-                "%d thread(s)\n", arkdem::kVersion, sys.state().size(), scene.walls.size(),
-                scene.simulator.integrator.name.c_str(), scene.simulator.integrator.adaptive ? " (adaptive)" : "",
-                sim.step_size(), static_cast<unsigned long long>(sim.total_steps()), scene.simulator.end_time,
+                "%d thread(s)\n", arkdem::kVersion, sys.state().size(), sc.walls.size(),
+                sc.simulator.integrator.name.c_str(), sc.simulator.integrator.adaptive ? " (adaptive)" : "",
+                sim.step_size(), static_cast<unsigned long long>(sim.total_steps()), sc.simulator.end_time,
                 sys.skin(), omp_get_max_threads());
     std::fflush(stdout);
   }

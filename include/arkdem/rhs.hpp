@@ -67,7 +67,7 @@ struct Crossing {
 
 class DemSystem {
  public:
-  explicit DemSystem(const Scene& scene);
+  explicit DemSystem(Scene scene);  // by value: pass an rvalue to avoid holding the scene twice
 
   const Scene& scene() const { return scene_; }
   const ParticleProps& props() const { return props_; }

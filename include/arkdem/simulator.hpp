@@ -27,7 +27,7 @@ struct RunOptions {
 
 class Simulator {
  public:
-  explicit Simulator(const Scene& scene);
+  explicit Simulator(Scene scene);  // by value: pass an rvalue to avoid holding the scene twice
 
   DemSystem& system() { return sys_; }
   const DemSystem& system() const { return sys_; }
