@@ -2,6 +2,7 @@
 #include <gtest/gtest.h>
 
 #include <cmath>
+#include <cstring>
 
 #include "arkdem/simulator.hpp"
 #include "arkdem/timestep.hpp"
@@ -224,4 +225,53 @@ TEST_P(Periodic, ElasticLatticeConservesMomentumAndEnergy) {
 }
 
 INSTANTIATE_TEST_SUITE_P(Integrators, Periodic, ::testing::Values("verlet", "arkode:RK4"),
+                         [](const auto& info) { return info.param == "verlet" ? std::string("verlet") : std::string("rk4"); });
+
+class RollingSphere : public ::testing::TestWithParam<std::string> {};
+
+TEST_P(RollingSphere, RollsDownAnInclineAtFiveSevenths) {
+  // A solid sphere on an incline (gravity tilted by 20 deg) with mu = 0.5 > (2/7) tan 20 deg rolls without slipping:
+  // a = (5/7) g sin(theta) (rigid-body mechanics, I = 2/5 m R^2); frictionless sliding would give g sin(theta).
+  // The sphere travels ~3 mm, many times the 0.5 mm skin: the wall contact and its history are carried through ~18
+  // neighbour rebuilds (and, for RK4, resizes of y). Measured a = 2.3961 against 2.3966 with both integrators;
+  // tolerance 1 %. (This checks the rolling physics, not history transfer itself: a reset spring reloads within a
+  // few steps here, so the transfer is tested directly in Neighbor.WallCandidatesAndHistoryTransfer.)
+  const double theta = 20.0 * M_PI / 180, g = 9.81, r = 1e-3;
+  json j{{"materials", {material("m", 2500, 1e7, 0.3)}},
+         {"interactions", {hertz("m", "rigid", 0.5, 0.5)}},
+         {"particles", {particle(0, 0, r - 1e-6, 0, 0, 0, r, "m")}},
+         {"walls", {floor_wall()}},
+         {"simulator", simulator(1e-6, 1e-3, 0.06, {g * std::sin(theta), 0, -g * std::cos(theta)})}};
+  j["simulator"]["integrator"] = GetParam();
+  Simulator s(make_scene(j));
+  // Fit x(t) = x0 + v0 t + a t^2 / 2 over t in [0.01, 0.06] s (after the normal oscillation has died out).
+  double sx = 0, st = 0, st2 = 0, st3 = 0, st4 = 0, sxt = 0, sxt2 = 0;
+  int n = 0;
+  while (!s.finished()) {
+    ASSERT_FALSE(s.step());
+    const double t = s.time();
+    if (t < 0.01 || s.steps_done() % 100) continue;
+    const double x = s.system().state().x[0].x;
+    sx += x; st += t; st2 += t * t; st3 += t * t * t; st4 += t * t * t * t; sxt += x * t; sxt2 += x * t * t;
+    ++n;
+  }
+  // Normal equations of the quadratic least-squares fit, solved by Cramer's rule.
+  const double m[3][3] = {{double(n), st, st2}, {st, st2, st3}, {st2, st3, st4}}, b[3] = {sx, sxt, sxt2};
+  auto det = [](const double a[3][3]) {
+    return a[0][0] * (a[1][1] * a[2][2] - a[1][2] * a[2][1]) - a[0][1] * (a[1][0] * a[2][2] - a[1][2] * a[2][0]) +
+           a[0][2] * (a[1][0] * a[2][1] - a[1][1] * a[2][0]);
+  };
+  double m2[3][3];
+  std::memcpy(m2, m, sizeof m);
+  for (int k = 0; k < 3; ++k) m2[k][2] = b[k];
+  const double a_fit = 2 * det(m2) / det(m);
+  const double a_roll = 5.0 / 7.0 * g * std::sin(theta);
+  std::printf("%s: fitted a = %.5f m/s^2, rolling closed form %.5f, %zu rebuilds\n", GetParam().c_str(), a_fit, a_roll,
+              s.system().rebuilds());
+  EXPECT_NEAR(a_fit, a_roll, 0.01 * a_roll);
+  EXPECT_GT(s.system().rebuilds(), 10u);
+  EXPECT_GT(s.system().state().w[0].y, 0.0);  // rolling in the +x direction spins about +y
+}
+
+INSTANTIATE_TEST_SUITE_P(Integrators, RollingSphere, ::testing::Values("verlet", "arkode:RK4"),
                          [](const auto& info) { return info.param == "verlet" ? std::string("verlet") : std::string("rk4"); });
