@@ -58,6 +58,13 @@ std::string read_string_attr(hid_t f, const char* name) {
   return s;
 }
 
+// Runs the simulator into a fresh result file at `path`.
+RunSummary run_into(Simulator& sim, const std::string& path) {
+  std::filesystem::remove(path);
+  ResultWriter w(path, sim.system(), "verlet", sim.step_size());
+  return sim.run(&w);
+}
+
 Scene two_particles(double dt, double save, double end) {
   json j{{"materials", {material("m", 2500, 1e7, 0.3)}},
          {"interactions", {hertz("m", "m", 0.5, 0.3)}},
@@ -70,14 +77,10 @@ Scene two_particles(double dt, double save, double end) {
 
 TEST(Results, LayoutAndSaveTimes) {
   const auto path = temp_file("arkdem_test_results.h5");
-  std::filesystem::remove(path);
   Simulator sim(two_particles(1e-6, 1e-4, 1e-2));
-  {
-    ResultWriter w(path, sim.system(), "verlet", sim.step_size());
-    const RunSummary r = sim.run(&w);
-    EXPECT_EQ(r.status, "completed");
-    EXPECT_EQ(r.steps, 10000u);
-  }
+  const RunSummary r = run_into(sim, path);
+  EXPECT_EQ(r.status, "completed");
+  EXPECT_EQ(r.steps, 10000u);
   ASSERT_TRUE(std::filesystem::exists(path));
   EXPECT_FALSE(std::filesystem::exists(path + ".partial"));
   const hid_t f = H5Fopen(path.c_str(), H5F_ACC_RDONLY, H5P_DEFAULT);
@@ -108,12 +111,8 @@ TEST(Results, LayoutAndSaveTimes) {
 TEST(Results, SavingStepNotAMultipleOfTheStep) {
   // Saves fall on the first step at or after each multiple of the saving step, and always at the end time.
   const auto path = temp_file("arkdem_test_results2.h5");
-  std::filesystem::remove(path);
   Simulator sim(two_particles(3e-6, 1e-4, 1.05e-3));
-  {
-    ResultWriter w(path, sim.system(), "verlet", sim.step_size());
-    sim.run(&w);
-  }
+  run_into(sim, path);
   const hid_t f = H5Fopen(path.c_str(), H5F_ACC_RDONLY, H5P_DEFAULT);
   const std::vector<double> t = read_doubles(f, "time");
   ASSERT_EQ(t.size(), 12u);  // 0, 1e-4 ... 1e-3, 1.05e-3
