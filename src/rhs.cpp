@@ -112,6 +112,17 @@ void DemSystem::update_neighbors(bool force_rebuild) {
   if (history_) { out_.pair_rate.resize(np); out_.wall_rate.resize(nw); }
 }
 
+namespace {
+// Adds one contact's contribution to its particle (the single place where contributions are summed).
+template <bool Rot>
+inline void add_contribution(ForceOutput& o, const Crossing& c) {
+  o.force[c.j] += c.f;
+  o.damping_force[c.j] += c.fd;
+  if constexpr (Rot) { o.torque[c.j] += c.t; o.damping_torque[c.j] += c.td; }
+  o.slip[c.j] += c.slip; o.slip_power[c.j] += c.slip_power; o.energy[c.j] += c.energy;
+}
+}  // namespace
+
 // One sweep over the blocks of kBlock particles: each block handles the candidate pairs whose first particle it
 // owns (and those particles' walls), adds to its own particles directly and queues contributions to particles of
 // later blocks. Blocks are fixed (not per thread), and queued contributions are applied block by block in order
@@ -178,20 +189,12 @@ void DemSystem::sweep(const StateView& s, double h) {
         my_short += r.shortened;
         const double ratio = g.overlap / std::min(rad[i], rad[j]);
         if (ratio > mine.ratio) mine.take(ratio, rad[i] <= rad[j] ? i : j);
-        // particle i is this block's
-        o.force[i] += r.force;
-        o.damping_force[i] += r.damping_force;
-        if constexpr (Rot) { o.torque[i] += r.torque_i; o.damping_torque[i] += r.damping_torque_i; }
-        o.slip[i] += 0.5 * r.slip_loss; o.slip_power[i] += 0.5 * r.slip_power; o.energy[i] += 0.5 * r.energy;
-        if (j < k1) {
-          o.force[j] -= r.force;
-          o.damping_force[j] -= r.damping_force;
-          if constexpr (Rot) { o.torque[j] += r.torque_j; o.damping_torque[j] += r.damping_torque_j; }
-          o.slip[j] += 0.5 * r.slip_loss; o.slip_power[j] += 0.5 * r.slip_power; o.energy[j] += 0.5 * r.energy;
-        } else {
-          queue.push_back({j, -r.force, r.torque_j, -r.damping_force, r.damping_torque_j, 0.5 * r.slip_loss,
-                           0.5 * r.slip_power, 0.5 * r.energy});
-        }
+        // Particle i is this block's; j gets the reaction, directly or through the queue.
+        add_contribution<Rot>(o, {i, r.force, r.torque_i, r.damping_force, r.damping_torque_i, 0.5 * r.slip_loss,
+                                  0.5 * r.slip_power, 0.5 * r.energy});
+        const Crossing to_j{j, -r.force, r.torque_j, -r.damping_force, r.damping_torque_j, 0.5 * r.slip_loss,
+                            0.5 * r.slip_power, 0.5 * r.energy};
+        if (j < k1) add_contribution<Rot>(o, to_j); else queue.push_back(to_j);
       }
       for (std::uint32_t q = wall_offsets_[k0]; q < wall_offsets_[k1]; ++q) {
         const std::uint32_t i = wall_pairs_.first[q];
@@ -224,10 +227,8 @@ void DemSystem::sweep(const StateView& s, double h) {
         my_short += r.shortened;
         const double ratio = g.overlap / rad[i];
         if (ratio > mine.ratio) mine.take(ratio, i);
-        o.force[i] += r.force;
-        o.damping_force[i] += r.damping_force;
-        if constexpr (Rot) { o.torque[i] += r.torque_i; o.damping_torque[i] += r.damping_torque_i; }
-        o.slip[i] += r.slip_loss; o.slip_power[i] += r.slip_power; o.energy[i] += r.energy;
+        add_contribution<Rot>(o, {i, r.force, r.torque_i, r.damping_force, r.damping_torque_i, r.slip_loss,
+                                  r.slip_power, r.energy});
       }
     }
 #pragma omp critical
@@ -240,12 +241,7 @@ void DemSystem::sweep(const StateView& s, double h) {
   }
   // Contributions across blocks, in block order (serial: a fraction of the pairs).
   for (std::size_t b = 0; b < nb; ++b)
-    for (const Crossing& c : crossings_[b]) {
-      o.force[c.j] += c.f;
-      o.damping_force[c.j] += c.fd;
-      if constexpr (Rot) { o.torque[c.j] += c.t; o.damping_torque[c.j] += c.td; }
-      o.slip[c.j] += c.slip; o.slip_power[c.j] += c.slip_power; o.energy[c.j] += c.energy;
-    }
+    for (const Crossing& c : crossings_[b]) add_contribution<Rot>(o, c);
   // Dissipation rate per particle (the RK path books it), from the dissipative forces and the sliding power.
 #pragma omp parallel for schedule(static) if (n >= kParallelMin)
   for (std::size_t k = 0; k < n; ++k)

@@ -58,7 +58,8 @@ struct ForceOutput {
 // Particles per block of the force sweep (fixed, so that results do not depend on the thread count).
 inline constexpr std::size_t kBlock = 2048;
 
-// A contact's contribution to a particle of a later block, applied after the parallel sweep in a fixed order.
+// One contact's contribution to one particle; contributions to a particle of a later block wait in a queue and are
+// applied after the parallel sweep in a fixed order.
 struct Crossing {
   std::uint32_t j;
   Vec3 f, t, fd, td;

@@ -274,10 +274,4 @@ std::uint64_t ArkodeErk::rejected_steps() const {
   return static_cast<std::uint64_t>(attempts - steps);
 }
 
-std::uint64_t ArkodeErk::internal_steps() const {
-  long steps = 0;
-  ERKStepGetNumSteps(mem_, &steps);
-  return static_cast<std::uint64_t>(steps);
-}
-
 }  // namespace arkdem

@@ -19,7 +19,6 @@ struct ContactResult {
   double energy;    // elastic (normal + tangential spring)
   Vec3 damping_force;        // dissipative part of `force` (viscous), on i
   Vec3 damping_torque_i, damping_torque_j;  // dissipative torques (tangential damping, rolling resistance)
-  double dissipation_power;  // damping + rolling at the current velocities, W
   double slip_loss;          // J, this evaluation (history advanced over h)
   double slip_power;         // W, frictional dissipation rate while sliding (RK formulation, h = 0)
   bool shortened;            // the Coulomb limit shortened the spring
@@ -34,7 +33,6 @@ inline ContactResult evaluate_contact(const PairParams& p, const ContactGeometry
   r.f_normal = nr.force + f_damp;
   r.force = r.f_normal * g.n;
   r.energy = nr.energy;
-  r.dissipation_power = -f_damp * g.v_n;
   r.damping_force = f_damp * g.n;
   if constexpr (Rotation) {
     if (p.tangential()) {
@@ -45,7 +43,6 @@ inline ContactResult evaluate_contact(const PairParams& p, const ContactGeometry
       r.slip_loss = t.slip_loss;
       r.slip_power = t.slip_power;
       r.shortened = t.shortened;
-      r.dissipation_power += t.damping_power;
       r.damping_force += t.damping_force;
       r.torque_i = cross(g.arm_i, t.force);
       r.torque_j = cross(g.arm_j, -t.force);
@@ -58,7 +55,6 @@ inline ContactResult evaluate_contact(const PairParams& p, const ContactGeometry
       r.torque_j -= m;
       r.damping_torque_i += m;
       r.damping_torque_j -= m;
-      r.dissipation_power += -dot(m, g.w_rel);
     }
   }
   return r;

@@ -18,7 +18,6 @@ struct TangentialResult {
   Vec3 history;        // new history (to commit)
   double energy;       // 1/2 k_t |xi'|^2
   double slip_loss;    // energy removed by the Coulomb limit in this evaluation
-  double damping_power;  // -F_damp . v_t >= 0
   Vec3 damping_force;    // the viscous part of `force` (what it holds beyond the spring)
   double slip_power;     // rate of frictional dissipation while sliding, -(spring force) . v_t (0 while sticking)
   bool shortened;        // the Coulomb limit shortened the spring in this evaluation
@@ -58,7 +57,6 @@ inline TangentialResult tangential_force(const ContactGeometry& g, const Vec3& x
   // F dx while sliding at the limit, and the stored energy released when the limit drops.
   r.slip_loss = 0.5 * k_t * dot(xi_rot + xi, dx) - (r.energy - 0.5 * k_t * norm2(xi_rot));
   r.damping_force = f_visc;
-  r.damping_power = -dot(f_visc, g.v_t);
   r.slip_power = sliding ? dot(k_t * xi, g.v_t) : 0.0;
   r.shortened = shortened;
   return r;

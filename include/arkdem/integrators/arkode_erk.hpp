@@ -35,7 +35,6 @@ class ArkodeErk final : public Integrator {
   std::string name() const override { return settings_.name; }
   std::uint64_t force_evaluations() const override { return evaluations_; }
   std::uint64_t rejected_steps() const override;
-  std::uint64_t internal_steps() const;
   const ButcherTable& table() const { return table_; }
 
  private:

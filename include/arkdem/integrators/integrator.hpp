@@ -26,8 +26,6 @@ class Integrator {
   // describe t + dt (forces of the final state, as the instability checks and energies need).
   virtual void step(DemSystem& sys, double dt) = 0;
   virtual std::string name() const = 0;
-  // Velocities held by the state are at t (false for leapfrog: they lag half a step).
-  virtual bool velocities_synchronous() const { return true; }
   // Force (right-hand-side) evaluations actually computed so far, and rejected steps (adaptive ARKODE).
   virtual std::uint64_t force_evaluations() const = 0;
   virtual std::uint64_t rejected_steps() const { return 0; }

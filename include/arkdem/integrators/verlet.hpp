@@ -19,7 +19,6 @@ class Leapfrog final : public Integrator {
  public:
   void step(DemSystem& sys, double dt) override;
   std::string name() const override { return "leapfrog"; }
-  bool velocities_synchronous() const override { return false; }
   std::uint64_t force_evaluations() const override { return evaluations_; }
 
  private:
