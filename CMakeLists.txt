@@ -40,6 +40,8 @@ add_library(arkdem_lib
   src/analysis/critical_step.cpp
   src/simulator.cpp
   src/io/result_writer.cpp
+  src/io/collisions.cpp
+  src/io/xdmf.cpp
 )
 add_library(arkdem::arkdem ALIAS arkdem_lib)
 set_target_properties(arkdem_lib PROPERTIES OUTPUT_NAME arkdem)

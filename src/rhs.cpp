@@ -1,5 +1,7 @@
 #include "arkdem/rhs.hpp"
 
+#include <stdexcept>
+
 #include <algorithm>
 #include <cmath>
 #include <numbers>
@@ -86,6 +88,7 @@ DemSystem::DemSystem(Scene scene_in) : scene_(std::move(scene_in)), table_(build
   out_.bond_moment.assign(nbond, Vec3{});
   out_.bond_overloaded.assign(nbond, 0);
   bond_results_.resize(nbond);
+  need_contact_forces_ = scene.simulator.save_collisions;
   update_neighbors(true);
   compute_forces(0.0);
   commit_history();
@@ -115,6 +118,11 @@ void DemSystem::update_neighbors(bool force_rebuild) {
   std::swap(wall_pairs_, scratch_);
   if (!history_) { pair_hist_.assign(pairs_.size(), Vec3{}); wall_hist_.assign(wall_pairs_.size(), Vec3{}); }
 
+  after_build();
+}
+
+void DemSystem::after_build() {
+  const std::size_t n = state_.size();
   // Rows of `first` and of walls are contiguous (the lists are sorted): per-particle offsets into both.
   auto offsets_of = [n](const std::vector<std::uint32_t>& keys, std::vector<std::uint32_t>& off) {
     off.assign(n + 1, 0);
@@ -127,6 +135,9 @@ void DemSystem::update_neighbors(bool force_rebuild) {
   out_.pair_touch.assign(np, 0); out_.wall_touch.assign(nw, 0);
   out_.pair_history.resize(np); out_.wall_history.resize(nw);
   if (history_) { out_.pair_rate.resize(np); out_.wall_rate.resize(nw); }
+  if (need_contact_forces_) {
+    out_.pair_fn.resize(np); out_.pair_ft.resize(np); out_.wall_fn.resize(nw); out_.wall_ft.resize(nw);
+  }
   mark_bonded_pairs();
   // Per-block work space: room for every candidate of the block to touch.
   const std::size_t nb = (n + kBlock - 1) / kBlock;
@@ -136,6 +147,86 @@ void DemSystem::update_neighbors(bool force_rebuild) {
     const std::size_t rows = first_offsets_[k1] - first_offsets_[k0];
     if (blocks_[b].contacts.size() < rows) blocks_[b].contacts.resize(rows + rows / 4);
   }
+}
+
+SystemCheckpoint DemSystem::save_checkpoint() const {
+  SystemCheckpoint c;
+  c.state = state_;
+  c.shift = shift_;
+  c.x_at_build = x_at_build_;
+  c.pairs = pairs_;
+  c.wall_pairs = wall_pairs_;
+  c.pair_history = pair_hist_;
+  c.wall_history = wall_hist_;
+  c.bond_state = bond_state_;
+  for (BondStatus b : bond_status_) c.bond_status.push_back(static_cast<std::uint8_t>(b));
+  for (const BondResult& r : bond_results_) c.bond_energy.push_back(r.energy);
+  c.force = out_.force;
+  c.torque = out_.torque;
+  c.damping_force = out_.damping_force;
+  c.damping_torque = out_.damping_torque;
+  c.pair_rate = out_.pair_rate;
+  c.wall_rate = out_.wall_rate;
+  c.bond_rate = out_.bond_rate;
+  c.elastic = out_.elastic;
+  c.elastic_bond = out_.elastic_bond;
+  c.dissipated = dissipated_;
+  c.removed = removed_;
+  c.released = released_;
+  c.initial_energy = initial_energy_;
+  c.rebuilds = rebuilds_;
+  return c;
+}
+
+void DemSystem::restore_checkpoint(const SystemCheckpoint& c) {
+  const std::size_t n = state_.size();
+  auto need = [](bool ok, const char* what) {
+    if (!ok) throw std::runtime_error(std::string("checkpoint does not fit the scene: ") + what);
+  };
+  need(c.state.size() == n && c.state.v.size() == n && c.state.active.size() == n, "particle count");
+  need(c.state.has_rotation() == rotation_, "rotation");
+  need(c.shift.size() == n && c.x_at_build.size() == n && c.force.size() == n && c.damping_force.size() == n,
+       "per-particle arrays");
+  need(!rotation_ || (c.torque.size() == n && c.damping_torque.size() == n), "torques");
+  need(c.pair_history.size() == c.pairs.size() && c.wall_history.size() == c.wall_pairs.size(), "histories");
+  need(!history_ || (c.pair_rate.size() == c.pairs.size() && c.wall_rate.size() == c.wall_pairs.size()), "rates");
+  need(c.bond_rate.size() == bond_params_.size(), "bond rates");
+  need(c.bond_state.size() == bond_params_.size() && c.bond_status.size() == bond_params_.size() &&
+       c.bond_energy.size() == bond_params_.size(), "bonds");
+  for (std::size_t p = 0; p < c.pairs.size(); ++p)
+    need(c.pairs.first[p] < c.pairs.second[p] && c.pairs.second[p] < n, "pair list");
+  for (std::size_t q = 0; q < c.wall_pairs.size(); ++q)
+    need(c.wall_pairs.first[q] < n && c.wall_pairs.second[q] < scene_.walls.size(), "wall list");
+  state_ = c.state;
+  shift_ = c.shift;
+  x_at_build_ = c.x_at_build;
+  pairs_ = c.pairs;
+  wall_pairs_ = c.wall_pairs;
+  pair_hist_ = c.pair_history;
+  wall_hist_ = c.wall_history;
+  bond_state_ = c.bond_state;
+  for (std::size_t b = 0; b < bond_status_.size(); ++b) {
+    need(c.bond_status[b] <= 2, "bond status");
+    bond_status_[b] = static_cast<BondStatus>(c.bond_status[b]);
+    bond_results_[b].energy = c.bond_energy[b];
+  }
+  rebuilds_ = c.rebuilds;
+  after_build();
+  out_.force = c.force;
+  out_.torque = c.torque;
+  out_.damping_force = c.damping_force;
+  out_.damping_torque = c.damping_torque;
+  if (history_) { out_.pair_rate = c.pair_rate; out_.wall_rate = c.wall_rate; }
+  out_.bond_rate = c.bond_rate;
+  out_.elastic = c.elastic;
+  out_.elastic_bond = c.elastic_bond;
+  out_.pair_history = pair_hist_;  // the committed ones (an RK integrator reads the output of its own evaluations)
+  out_.wall_history = wall_hist_;
+  out_.bond_state = bond_state_;
+  dissipated_ = c.dissipated;
+  removed_ = c.removed;
+  released_ = c.released;
+  initial_energy_ = c.initial_energy;
 }
 
 namespace {
@@ -167,6 +258,7 @@ void DemSystem::sweep(const StateView& s, double h) {
   const Vec3 gravity = scene_.simulator.external_acceleration;
   const bool periodic = box_.any();
   const int fixed_pair = table_.n_materials == 1 ? table_.lookup(0, 0) : -1;  // one material: one parameter set
+  const bool want_forces = need_contact_forces_;
   ForceOutput& o = out_;
 #pragma omp parallel if (nb > 1)
   {
@@ -227,6 +319,7 @@ void DemSystem::sweep(const StateView& s, double h) {
         const ContactResult r = evaluate_contact<Law, Rot>(pp, g, s.pair_hist[p], h);
         o.pair_history[p] = r.history;
         if (history_) o.pair_rate[p] = g.v_t;
+        if (want_forces) { o.pair_fn[p] = r.f_normal; o.pair_ft[p] = std::sqrt(norm2(r.force - r.f_normal * g.n)); }
         bw.shortened += r.shortened;
         bw.elastic += r.energy; bw.slip += r.slip_loss; bw.slip_power += r.slip_power;
         const double ratio = g.overlap / std::min(rad[i], rad[j]);
@@ -266,6 +359,7 @@ void DemSystem::sweep(const StateView& s, double h) {
         const ContactResult r = evaluate_contact<Law, Rot>(pp, g, s.wall_hist[q], h);
         o.wall_history[q] = r.history;
         if (history_) o.wall_rate[q] = g.v_t;
+        if (want_forces) { o.wall_fn[q] = r.f_normal; o.wall_ft[q] = std::sqrt(norm2(r.force - r.f_normal * g.n)); }
         bw.shortened += r.shortened;
         bw.elastic += r.energy; bw.slip += r.slip_loss; bw.slip_power += r.slip_power;
         const double ratio = g.overlap / rad[i];
@@ -395,6 +489,12 @@ double DemSystem::engaging_contact_energy(std::uint32_t i, std::uint32_t j) cons
   const PairParams& pp = table_.at(props_.material[i], props_.material[j]);
   const double r_eff = props_.radius[i] * props_.radius[j] / rsum;
   return MixedNormal::eval(pp, overlap, r_eff).energy;
+}
+
+void DemSystem::request_contact_forces() {
+  need_contact_forces_ = true;
+  out_.pair_fn.resize(pairs_.size()); out_.pair_ft.resize(pairs_.size());
+  out_.wall_fn.resize(wall_pairs_.size()); out_.wall_ft.resize(wall_pairs_.size());
 }
 
 void DemSystem::mark_bonded_pairs() {

@@ -562,7 +562,7 @@ struct Parser {
   void simulator(const Node& root, const std::string& integrator_override) {
     const Node s = root["simulator"];
     s.object({"simulation_step", "saving_step", "end_time", "external_acceleration", "simulation_domain",
-              "save_collisions", "integrator", "instability", "lock_rotation"});
+              "save_collisions", "collisions_window", "integrator", "instability", "lock_rotation"});
     SimulatorSettings& st = scene.simulator;
     st.lock_rotation = s.has("lock_rotation") && s["lock_rotation"].boolean();
     const Node step = s["simulation_step"];
@@ -590,8 +590,16 @@ struct Parser {
       }
       st.domain = dom;
     }
-    if (s.has("save_collisions") && s["save_collisions"].boolean())
-      s["save_collisions"].fail("collision saving is not implemented in this version of arkdem");
+    st.save_collisions = s.has("save_collisions") && s["save_collisions"].boolean();
+    if (s.has("collisions_window")) {
+      const Node w = s["collisions_window"];
+      if (!st.save_collisions) w.fail("needs \"save_collisions\": true");
+      if (!w.raw().is_array() || w.raw().size() != 2) w.fail("must be an array [t0, t1] of two times in seconds");
+      st.collisions_from = w.at(0).number();
+      st.collisions_to = w.at(1).number();
+      if (!(st.collisions_from >= 0)) w.at(0).fail("must be >= 0");
+      if (!(st.collisions_to > st.collisions_from)) w.at(1).fail("must exceed collisions_window[0]");
+    }
     if (s.has("integrator")) integrator(s["integrator"]);
     if (!integrator_override.empty()) {
       const auto names = all_method_names();

@@ -7,6 +7,8 @@
 #include <cstdio>
 #include <limits>
 #include <sstream>
+#include <stdexcept>
+#include <thread>
 
 namespace arkdem {
 
@@ -20,14 +22,91 @@ std::string Instability::message() const {
 
 Simulator::Simulator(Scene scene_in) : sys_(std::move(scene_in)), dt_(sys_.scene().simulator.simulation_step) {
   integrator_ = make_integrator(sys_.scene().simulator.integrator, sys_, dt_);
+  const SimulatorSettings& st = sys_.scene().simulator;
+  if (st.save_collisions) recorder_ = std::make_unique<CollisionRecorder>(sys_, st.collisions_from, st.collisions_to);
+  set_total_steps();
+}
+
+Simulator::Simulator(Scene scene_in, const RunCheckpoint& from)
+    : sys_(std::move(scene_in)), dt_(sys_.scene().simulator.simulation_step) {
+  const SimulatorSettings& st = sys_.scene().simulator;
+  if (from.step != dt_) throw std::runtime_error("checkpoint: its simulation step differs from the scene's");
+  if (from.integrator != st.integrator.name)
+    throw std::runtime_error("checkpoint: written by integrator '" + from.integrator + "', the scene now asks for '" +
+                             st.integrator.name + "'");
+  if (!(st.end_time > from.time))
+    throw std::runtime_error("the end time must exceed the checkpoint's time");
+  integrator_ = make_integrator(st.integrator, sys_, dt_);
+  sys_.restore_checkpoint(from.system);
+  integrator_->restore_state(sys_, from.integrator_state);
+  n_ = from.steps;
+  if (from.time != static_cast<double>(n_) * dt_) { t0_ = from.time; n0_ = n_; }  // off the grid: count from here
+  if (st.save_collisions) {
+    recorder_ = std::make_unique<CollisionRecorder>(sys_, st.collisions_from, st.collisions_to);
+    recorder_->restore(from.open_collisions);
+  }
+  set_total_steps();
+}
+
+void Simulator::set_total_steps() {
   const double end = sys_.scene().simulator.end_time;
-  const double q = end / dt_;
-  n_total_ = static_cast<std::uint64_t>(std::ceil(q - 1e-9 * std::max(1.0, q)));
-  if (n_total_ == 0) n_total_ = 1;
+  const double q = (end - t0_) / dt_;
+  n_total_ = n0_ + static_cast<std::uint64_t>(std::ceil(q - 1e-9 * std::max(1.0, q)));
+  if (n_total_ <= n_) n_total_ = n_ + 1;
 }
 
 double Simulator::time() const {
-  return n_ >= n_total_ ? sys_.scene().simulator.end_time : static_cast<double>(n_) * dt_;
+  return n_ >= n_total_ ? sys_.scene().simulator.end_time : t0_ + static_cast<double>(n_ - n0_) * dt_;
+}
+
+RunCheckpoint Simulator::checkpoint(std::uint64_t collision_rows) const {
+  RunCheckpoint c;
+  c.system = sys_.save_checkpoint();
+  c.steps = n_;
+  c.time = time();
+  c.step = dt_;
+  c.integrator = sys_.scene().simulator.integrator.name;
+  c.integrator_state = integrator_->save_state();
+  if (recorder_) c.open_collisions = recorder_->open();
+  c.collision_rows = collision_rows;
+  return c;
+}
+
+void Simulator::write_snapshot(const std::string& path, const std::string& status) const {
+  ResultWriter w(path, sys_, sys_.scene().simulator.integrator.name, dt_);
+  w.append(time(), sys_);
+  RunSummary r;
+  r.status = status;
+  r.steps = n_;
+  r.final_time = time();
+  r.neighbor_rebuilds = sys_.rebuilds();
+  r.rhs_evaluations = integrator_->force_evaluations();
+  RunCheckpoint c = checkpoint(0);
+  c.open_collisions.clear();  // a snapshot has no /collisions of its own
+  w.finish(r, &c);
+}
+
+// Finished collision records go to the file in chunks (all of them at the end); records that already have a row
+// (open at the end of an earlier part of a continued run) are rewritten in place.
+void Simulator::write_collisions(ResultWriter* writer, bool final) {
+  if (!recorder_) return;
+  auto& done = recorder_->finished();
+  auto& rewrites = recorder_->rewrites();
+  if (writer) {
+    if (final || recorder_->chunk_full()) writer->append_collisions(done);
+    for (const OpenCollision& c : rewrites) writer->rewrite_collision(c.row, c.record);
+  }
+  if (final || recorder_->chunk_full() || !writer) done.clear();
+  rewrites.clear();
+  if (final && writer) {  // still open: written with time_end = -1; the checkpoint keeps them with their rows
+    recorder_->assign_rows(static_cast<std::int64_t>(writer->collision_rows()));
+    std::vector<CollisionRecord> fresh;
+    for (const OpenCollision& c : recorder_->open()) {
+      if (c.row >= static_cast<std::int64_t>(writer->collision_rows())) fresh.push_back(c.record);
+      else writer->rewrite_collision(c.row, c.record);
+    }
+    writer->append_collisions(fresh);
+  }
 }
 
 std::optional<Instability> Simulator::step() {
@@ -89,13 +168,15 @@ RunSummary Simulator::run(ResultWriter* writer, const RunOptions& opts) {
   using clock = std::chrono::steady_clock;
   const SimulatorSettings& st = sys_.scene().simulator;
   const double end = st.end_time;
-  // Save times k * saving_step, k = 0..K, plus the end time if it is not one of them.
+  // Save times k * saving_step, k = 0..K, plus the end time if it is not one of them; a continued run starts
+  // with the first save time after its start (that state is already in the file).
   const double qs = end / st.saving_step;
   const std::uint64_t k_last = static_cast<std::uint64_t>(std::floor(qs + 1e-9 * std::max(1.0, qs)));
   std::uint64_t k_next = 0;
   const double eps = 1e-9 * dt_;
-  double write_seconds = 0;
-  std::uint64_t last_saved_step = std::numeric_limits<std::uint64_t>::max();
+  double write_seconds = 0, paused_seconds = 0;
+  const bool resumed = n_ > 0;
+  std::uint64_t last_saved_step = resumed ? n_ : std::numeric_limits<std::uint64_t>::max();
   auto save = [&] {
     if (!writer || last_saved_step == n_) return;
     last_saved_step = n_;
@@ -110,24 +191,57 @@ RunSummary Simulator::run(ResultWriter* writer, const RunOptions& opts) {
   };
   RunSummary r;
   r.status = "completed";
-  if (due()) save();
+  if (due() && !resumed) save();
+  if (recorder_ && !resumed) recorder_->observe(sys_, time());  // contacts closed at the start
   const auto start = clock::now();
-  auto last_print = start;
+  auto last_print = start, last_key = start;
   bool printed = false;
+  int toggles_seen = opts.pause_toggles ? opts.pause_toggles->load() : 0;
+  auto toggle_requested = [&](clock::time_point now) {
+    bool t = false;
+    if (opts.pause_toggles) {
+      const int v = opts.pause_toggles->load();
+      if (v != toggles_seen) { toggles_seen = v; t = true; }
+    }
+    if (opts.key_pressed && now - last_key > std::chrono::milliseconds(100)) {
+      last_key = now;
+      t = opts.key_pressed() || t;
+    }
+    return t;
+  };
+  auto stopping = [&] { return opts.stop && opts.stop->load(); };
+  // Paused: a snapshot of the current state, then wait for the next toggle (or a stop).
+  auto pause = [&] {
+    const auto p0 = clock::now();
+    if (printed) { std::fprintf(stderr, "\r%100s\r", ""); printed = false; }
+    std::string snap;
+    if (!opts.snapshot_prefix.empty()) {
+      snap = opts.snapshot_prefix + ".snapshot-" + std::to_string(n_) + ".h5";
+      write_snapshot(snap, "paused");
+    }
+    if (opts.on_snapshot) opts.on_snapshot(snap);
+    while (!stopping() && !toggle_requested(clock::now())) std::this_thread::sleep_for(std::chrono::milliseconds(20));
+    paused_seconds += std::chrono::duration<double>(clock::now() - p0).count();
+  };
   while (!finished()) {
-    if (opts.stop && opts.stop->load()) { r.status = "stopped"; save(); break; }
+    if (stopping()) { r.status = "stopped"; save(); break; }
     std::optional<Instability> bad = step();
     const bool saving = due() || finished();
     if (!bad && (saving || n_ % 64 == 0)) bad = check_energy();
     if (bad) { r.status = "unstable"; r.message = bad->message(); break; }
     if (saving) save();
-    if (opts.progress) {
+    if (recorder_) {
+      recorder_->observe(sys_, time());
+      write_collisions(writer, false);
+    }
+    if (opts.pause_toggles || opts.key_pressed || opts.progress) {
       const auto now = clock::now();
-      if (now - last_print > std::chrono::milliseconds(500)) {
+      if (toggle_requested(now) && !finished()) pause();
+      if (opts.progress && now - last_print > std::chrono::milliseconds(500)) {
         last_print = now;
-        const double el = std::chrono::duration<double>(now - start).count();
-        const double rate = n_ / el;
-        const double eta = (n_total_ - n_) / rate;
+        const double el = std::chrono::duration<double>(now - start).count() - paused_seconds;
+        const double rate = el > 0 ? (n_ - n0_) / el : 0;
+        const double eta = rate > 0 ? (n_total_ - n_) / rate : 0;
         std::fprintf(stderr, "\r  t = %.4e / %.4e s  (%5.1f %%)  %.3g steps/s  ETA %s     ", time(), end,
                      100.0 * time() / end, rate, format_duration(eta).c_str());
         printed = true;
@@ -135,13 +249,20 @@ RunSummary Simulator::run(ResultWriter* writer, const RunOptions& opts) {
     }
   }
   if (printed) std::fprintf(stderr, "\r%100s\r", "");
-  r.wall_time = std::chrono::duration<double>(clock::now() - start).count() - write_seconds;
+  r.wall_time = std::chrono::duration<double>(clock::now() - start).count() - write_seconds - paused_seconds;
   r.steps = n_;
   r.final_time = time();
   r.neighbor_rebuilds = sys_.rebuilds();
   r.rhs_evaluations = integrator_->force_evaluations();
   r.rejected_steps = integrator_->rejected_steps();
-  if (writer) writer->finish(r);
+  if (writer) {
+    write_collisions(writer, true);
+    if (r.status == "unstable") writer->finish(r);
+    else {
+      const RunCheckpoint c = checkpoint(writer->collision_rows());
+      writer->finish(r, &c);
+    }
+  }
   return r;
 }
 

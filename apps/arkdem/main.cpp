@@ -1,5 +1,7 @@
 // arkdem command line: parse, call the library, report. Exit codes: 0 success, 1 I/O or internal error,
 // 2 bad input (nothing is run, no result file), 3 the run became unstable, 130/143 stopped by SIGINT/SIGTERM.
+#include <poll.h>
+#include <termios.h>
 #include <unistd.h>
 
 #include <CLI/CLI.hpp>
@@ -8,6 +10,7 @@
 #include <cstdio>
 #include <filesystem>
 #include <iostream>
+#include <optional>
 #include <nlohmann/json.hpp>
 #include <omp.h>
 
@@ -29,42 +32,87 @@ namespace {
 
 std::atomic<bool> g_stop{false};
 std::atomic<int> g_signal{0};
+std::atomic<int> g_pause{0};  // SIGUSR1 count: each one toggles the pause
 extern "C" void on_signal(int sig) {
   g_signal.store(sig);
   g_stop.store(true);
 }
+extern "C" void on_pause_signal(int) { g_pause.fetch_add(1); }
 
 arkdem::Scene load(const std::string& scene_path, const std::string& integrator) {
   if (scene_path == "default") return arkdem::parse_scene(arkdem::kDefaultSceneJson, "<default scene>", integrator);
   return arkdem::load_scene_file(scene_path, integrator);
 }
 
-int cmd_run(const std::string& scene_path, const std::string& out, const std::string& integrator, int threads,
-            bool quiet, bool overwrite) {
-  arkdem::Scene scene = load(scene_path, integrator);
-  if (std::filesystem::exists(out) && !overwrite) {
-    std::cerr << out << ": the result file exists; pass --overwrite to replace it\n";
-    return 2;
+// The terminal's keys without Enter and without echo while a run is live; restored when the run ends.
+class TerminalKeys {
+ public:
+  TerminalKeys() {
+    if (!isatty(STDIN_FILENO) || tcgetattr(STDIN_FILENO, &saved_) != 0) return;
+    termios raw = saved_;
+    raw.c_lflag &= ~static_cast<tcflag_t>(ICANON | ECHO);
+    raw.c_cc[VMIN] = 0;
+    raw.c_cc[VTIME] = 0;
+    active_ = tcsetattr(STDIN_FILENO, TCSANOW, &raw) == 0;
   }
-  if (threads > 0) omp_set_num_threads(threads);
-  arkdem::Simulator sim(std::move(scene));
+  ~TerminalKeys() { if (active_) tcsetattr(STDIN_FILENO, TCSANOW, &saved_); }
+  bool active() const { return active_; }
+  // True if 'p' was typed since the last call (other keys are ignored).
+  bool pause_pressed() const {
+    bool p = false;
+    pollfd fd{STDIN_FILENO, POLLIN, 0};
+    while (poll(&fd, 1, 0) > 0 && (fd.revents & POLLIN)) {
+      char c = 0;
+      if (read(STDIN_FILENO, &c, 1) != 1) break;
+      if (c == 'p' || c == 'P') p = true;
+    }
+    return p;
+  }
+
+ private:
+  termios saved_{};
+  bool active_ = false;
+};
+
+std::string snapshot_prefix(const std::string& out) {
+  const std::filesystem::path p(out);
+  return p.extension() == ".h5" ? std::filesystem::path(p).replace_extension().string() : out;
+}
+
+// Runs a prepared simulator into its writer and reports; shared by a new run and a continued one.
+int execute(arkdem::Simulator& sim, arkdem::ResultWriter& writer, const std::string& out, bool quiet,
+            const char* what) {
   const arkdem::Scene& sc = sim.system().scene();
-  arkdem::ResultWriter writer(out, sim.system(), sc.simulator.integrator.name, sim.step_size());
   std::signal(SIGINT, on_signal);
   std::signal(SIGTERM, on_signal);
+  std::signal(SIGUSR1, on_pause_signal);
   arkdem::RunOptions opts;
   opts.progress = !quiet && isatty(STDERR_FILENO);
   opts.stop = &g_stop;
+  opts.pause_toggles = &g_pause;
+  opts.snapshot_prefix = snapshot_prefix(out);
+  opts.on_snapshot = [&](const std::string& path) {
+    std::fprintf(stderr, "paused at t = %.6e s (step %llu); snapshot %s; %s resumes\n", sim.time(),
+                 static_cast<unsigned long long>(sim.steps_done()), path.c_str(),
+                 opts.key_pressed ? "p or SIGUSR1" : "SIGUSR1");
+  };
+  std::optional<TerminalKeys> keys;
+  if (opts.progress) {
+    keys.emplace();
+    if (keys->active()) opts.key_pressed = [&keys] { return keys->pause_pressed(); };
+  }
   const auto& sys = sim.system();
   if (!quiet) {
-    std::printf("arkdem %s: %zu particles, %zu walls, %s%s, dt = %.4e s, %llu steps to t = %.4e s, skin %.4g m, "
-                "%d thread(s)\n", arkdem::kVersion, sys.state().size(), sc.walls.size(),
+    std::printf("arkdem %s: %s%zu particles, %zu walls, %s%s, dt = %.4e s, %llu steps to t = %.4e s, skin %.4g m, "
+                "%d thread(s)%s\n", arkdem::kVersion, what, sys.state().size(), sc.walls.size(),
                 sc.simulator.integrator.name.c_str(), sc.simulator.integrator.adaptive ? " (adaptive)" : "",
-                sim.step_size(), static_cast<unsigned long long>(sim.total_steps()), sc.simulator.end_time,
-                sys.skin(), omp_get_max_threads());
+                sim.step_size(), static_cast<unsigned long long>(sim.total_steps() - sim.steps_done()),
+                sc.simulator.end_time, sys.skin(), omp_get_max_threads(),
+                opts.key_pressed ? "; p pauses" : "");
     std::fflush(stdout);
   }
   const arkdem::RunSummary r = sim.run(&writer, opts);
+  keys.reset();
   const arkdem::Energies e = sys.energies();
   if (!quiet || r.status != "completed") {
     std::printf("status: %s%s%s\n", r.status.c_str(), r.message.empty() ? "" : ": ", r.message.c_str());
@@ -80,11 +128,59 @@ int cmd_run(const std::string& scene_path, const std::string& out, const std::st
                 static_cast<unsigned long long>(r.rejected_steps));
     std::printf("energy [J]: kinetic %.6e  rotational %.6e  elastic %.6e  dissipated %.6e  external work %.6e\n",
                 e.kinetic_translational, e.kinetic_rotational, e.elastic, e.dissipated, e.external_work);
-    std::printf("result: %s (%zu time points)\n", out.c_str(), writer.saved());
+    if (sim.collisions())
+      std::printf("collisions recorded: %llu (%llu rows)\n", static_cast<unsigned long long>(sim.collisions()->recorded()),
+                  static_cast<unsigned long long>(writer.collision_rows()));
+    std::printf("result: %s (%zu time points; ParaView: %s)\n", out.c_str(), writer.saved(), writer.xdmf_path().c_str());
   }
   if (r.status == "unstable") return 3;
   if (r.status == "stopped") return 128 + g_signal.load();
   return 0;
+}
+
+int cmd_run(const std::string& scene_path, const std::string& out, const std::string& integrator, int threads,
+            bool quiet, bool overwrite) {
+  arkdem::Scene scene = load(scene_path, integrator);
+  if (std::filesystem::exists(out) && !overwrite) {
+    std::cerr << out << ": the result file exists; pass --overwrite to replace it\n";
+    return 2;
+  }
+  if (threads > 0) omp_set_num_threads(threads);
+  arkdem::Simulator sim(std::move(scene));
+  const std::string origin = scene_path == "default" ? "" : std::filesystem::absolute(scene_path).string();
+  arkdem::ResultWriter writer(out, sim.system(), sim.system().scene().simulator.integrator.name, sim.step_size(),
+                              origin);
+  return execute(sim, writer, out, quiet, "");
+}
+
+// `run --continue RESULT --end-time T`: the scene, state and integrator state come from the file's checkpoint.
+int cmd_continue(const std::string& result, double end_time, int threads, bool quiet) {
+  arkdem::StoredRun stored;
+  try {
+    stored = arkdem::read_stored_run(result);
+  } catch (const std::runtime_error& e) {
+    std::cerr << e.what() << "\n";
+    return 2;
+  }
+  if (!stored.has_checkpoint) {
+    std::cerr << result << ": has no /checkpoint to continue from (status '" << stored.status
+              << "': a run that became unstable is not continued)\n";
+    return 2;
+  }
+  if (!(end_time > stored.checkpoint.time)) {
+    std::cerr << result << ": --end-time " << end_time << " must exceed the time the run reached ("
+              << stored.checkpoint.time << " s)\n";
+    return 2;
+  }
+  const std::string origin = stored.scene_origin.empty() ? result + " (scene_json)" : stored.scene_origin;
+  arkdem::Scene scene = arkdem::parse_scene(stored.scene_json, origin, stored.integrator);
+  scene.simulator.end_time = end_time;
+  if (threads > 0) omp_set_num_threads(threads);
+  arkdem::Simulator sim(std::move(scene), stored.checkpoint);
+  arkdem::ResultWriter writer(arkdem::ResultWriter::Continue{}, result, sim.system(), end_time);
+  char what[96];
+  std::snprintf(what, sizeof what, "continuing from t = %.6e s, ", stored.checkpoint.time);
+  return execute(sim, writer, result, quiet, what);
 }
 
 // The eigenvalue estimate and every method's predicted critical step (bound on the imaginary axis / w_max).
@@ -285,9 +381,13 @@ int main(int argc, char** argv) {
   int threads = 0;
   bool quiet = false, overwrite = false, as_json = false;
 
-  auto* run = app.add_subcommand("run", "Run a scene and write an HDF5 result file");
-  run->add_option("scene", scene_path, "Scene file (JSON), or 'default' for the embedded default scene")->required();
-  run->add_option("-o,--output", out, "Result file (HDF5)")->required();
+  std::string continue_path;
+  double end_time = 0;
+  auto* run = app.add_subcommand("run", "Run a scene and write an HDF5 result file (or continue one)");
+  run->add_option("scene", scene_path, "Scene file (JSON), or 'default' for the embedded default scene");
+  run->add_option("-o,--output", out, "Result file (HDF5)");
+  run->add_option("--continue", continue_path, "Continue this result file from its checkpoint (needs --end-time)");
+  run->add_option("--end-time", end_time, "With --continue: the new end time, s")->check(CLI::PositiveNumber);
   run->add_option("--integrator", integrator, "Override simulator.integrator (verlet, leapfrog, arkode:TABLE; see 'methods')");
   run->add_option("--threads", threads, "OpenMP threads (default: OMP_NUM_THREADS or all cores)")->check(CLI::PositiveNumber);
   run->add_flag("--quiet", quiet, "Print nothing unless the run fails");
@@ -325,7 +425,22 @@ int main(int argc, char** argv) {
     return app.exit(e) == 0 ? 0 : 2;
   }
   try {
-    if (*run) return cmd_run(scene_path, out, integrator, threads, quiet, overwrite);
+    if (*run) {
+      if (!continue_path.empty()) {
+        if (!scene_path.empty() || !out.empty() || !integrator.empty()) {
+          std::cerr << "run --continue RESULT: takes no scene, --output or --integrator (the result file has them)\n";
+          return 2;
+        }
+        if (end_time <= 0) { std::cerr << "run --continue RESULT: needs --end-time T\n"; return 2; }
+        return cmd_continue(continue_path, end_time, threads, quiet);
+      }
+      if (scene_path.empty() || out.empty()) {
+        std::cerr << "run: needs a scene and -o RESULT (or --continue RESULT --end-time T)\n";
+        return 2;
+      }
+      if (end_time > 0) { std::cerr << "run: --end-time goes with --continue (a scene sets its own end time)\n"; return 2; }
+      return cmd_run(scene_path, out, integrator, threads, quiet, overwrite);
+    }
     if (*ts) return cmd_timestep(scene_path, as_json, eigen);
     if (*cs) {
       if (threads > 0) omp_set_num_threads(threads);

@@ -8,6 +8,7 @@
 
 #include "arkdem/contact/pair_params.hpp"
 #include "arkdem/bond/beam_bond.hpp"
+#include "arkdem/checkpoint.hpp"
 #include "arkdem/neighbor/cell_grid.hpp"
 #include "arkdem/scene.hpp"
 #include "arkdem/state.hpp"
@@ -51,6 +52,9 @@ struct ForceOutput {
   std::vector<std::uint8_t> pair_touch, wall_touch;  // 1 while the contact is closed
   std::vector<Vec3> pair_history, wall_history;      // new tangential histories (0 for open contacts)
   std::vector<Vec3> pair_rate, wall_rate;            // d(history)/dt = v_t (only with history)
+  // normal (signed: > 0 pushes apart) and tangential force magnitude of each closed contact; only when requested
+  // (collision saving), and only the slots of touching contacts are meaningful
+  std::vector<double> pair_fn, pair_ft, wall_fn, wall_ft;
   // per bond (empty without bonds)
   std::vector<BondState> bond_state, bond_rate;  // new state, and its rate (RK)
   std::vector<Vec3> bond_force, bond_moment;      // on the bond's second particle (moment without the lever torque)
@@ -137,8 +141,16 @@ class DemSystem {
   // The RK path books dissipation from ForceOutput::power; velocity Verlet does not need it (its kick books the work
   // of the dissipative forces), so the rate is computed only when an integrator asks for it.
   void request_dissipation_rate() { need_rate_ = true; }
+  // Per-contact normal and tangential forces in ForceOutput (pair_fn, ...), for collision saving.
+  void request_contact_forces();
+  bool contact_forces_requested() const { return need_contact_forces_; }
   // Deactivates particles whose centre left the simulation domain; returns how many did.
   std::size_t apply_domain();
+
+  // The dynamic state for a checkpoint, and restoring it into a system built from the same scene (afterwards the
+  // system is exactly where the saved one was: lists, histories, bond states, last forces, energy account).
+  SystemCheckpoint save_checkpoint() const;
+  void restore_checkpoint(const SystemCheckpoint& c);
 
   Energies energies() const;
   double initial_energy() const { return initial_energy_; }
@@ -150,6 +162,7 @@ class DemSystem {
   template <class Law, bool Rot> void sweep(const StateView& s, double h);
   void bond_forces(const StateView& s, double h);
   void mark_bonded_pairs();
+  void after_build();  // per-particle offsets, output sizes, bond masks and block work space of the current lists
   double engaging_contact_energy(std::uint32_t i, std::uint32_t j) const;  // normal spring energy at the current overlap  // flags the candidate pairs held by an intact bond (their contacts are off)
 
   Scene scene_;
@@ -174,6 +187,7 @@ class DemSystem {
   ForceOutput out_;
   double released_ = 0;                // elastic energy of bonds when they broke
   bool need_rate_ = false;
+  bool need_contact_forces_ = false;
   std::vector<std::uint32_t> loaded_;  // particles with an applied force, ascending
   std::vector<BondParams> bond_params_;
   std::vector<BondState> bond_state_;

@@ -93,6 +93,8 @@ struct SimulatorSettings {
   Vec3 external_acceleration;
   std::optional<Domain> domain;
   bool save_collisions = false;
+  // Collisions that start within [t0, t1] are recorded (each followed to its end); default: the whole run.
+  double collisions_from = 0, collisions_to = std::numeric_limits<double>::infinity();
   IntegratorSettings integrator;
   std::optional<double> neighbor_skin;  // m; default 0.5 x smallest radius
   InstabilityLimits instability;

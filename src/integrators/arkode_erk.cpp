@@ -6,6 +6,7 @@
 #include <cmath>
 #include <cstdlib>
 #include <cstring>
+#include <stdexcept>
 #include <string>
 
 #include "arkdem/integrators/nvector_dem.hpp"
@@ -287,7 +288,32 @@ std::uint64_t ArkodeErk::rejected_steps() const {
   long attempts = 0, steps = 0;
   ERKStepGetNumStepAttempts(mem_, &attempts);
   ERKStepGetNumSteps(mem_, &steps);
-  return static_cast<std::uint64_t>(attempts - steps);
+  return rejected_before_ + static_cast<std::uint64_t>(attempts - steps);
+}
+
+std::vector<double> ArkodeErk::save_state() const {
+  double h_last = 0;
+  ERKStepGetLastStep(mem_, &h_last);
+  return {double(evaluations_), double(rejected_steps()), t_, t_prev_, power_prev_, h_last};
+}
+
+void ArkodeErk::restore_state(DemSystem& sys, const std::vector<double>& s) {
+  if (s.size() != 6) throw std::runtime_error("checkpoint: the ARKODE state has 6 numbers");
+  if (&sys != &sys_) throw std::logic_error("ArkodeErk::restore_state: another system");
+  if (mem_) ERKStepFree(&mem_);
+  if (y_) N_VDestroy(y_);
+  mem_ = nullptr;
+  y_ = nullptr;
+  layout();
+  create(s[2]);
+  evaluations_ = static_cast<std::uint64_t>(s[0]);
+  rejected_before_ = static_cast<std::uint64_t>(s[1]);
+  t_prev_ = s[3];
+  power_prev_ = s[4];
+  // The adaptive controller restarts from the last accepted step (its error history is not restored).
+  if (settings_.adaptive && s[5] > 0) check_flag(ERKStepSetInitStep(mem_, s[5]), "SetInitStep");
+  cache_t_ = t_;
+  cache_valid_ = true;
 }
 
 }  // namespace arkdem

@@ -1,5 +1,7 @@
 #include "arkdem/integrators/verlet.hpp"
 
+#include <stdexcept>
+
 
 #include "arkdem/parallel.hpp"
 #include "arkdem/rhs.hpp"
@@ -47,6 +49,17 @@ void VelocityVerlet::step(DemSystem& sys, double dt) {
   new_forces(sys, dt);
   ++evaluations_;
   kick(sys, 0.5 * dt, 0.0);
+}
+
+void VelocityVerlet::restore_state(DemSystem&, const std::vector<double>& s) {
+  if (s.size() != 1) throw std::runtime_error("checkpoint: the velocity Verlet state has 1 number");
+  evaluations_ = static_cast<std::uint64_t>(s[0]);
+}
+
+void Leapfrog::restore_state(DemSystem&, const std::vector<double>& s) {
+  if (s.size() != 2) throw std::runtime_error("checkpoint: the leapfrog state has 2 numbers");
+  evaluations_ = static_cast<std::uint64_t>(s[0]);
+  started_ = s[1] != 0;
 }
 
 void Leapfrog::step(DemSystem& sys, double dt) {

@@ -7,6 +7,7 @@
 #include <stdexcept>
 #include <vector>
 
+#include "arkdem/io/xdmf.hpp"
 #include "arkdem/version.hpp"
 
 namespace arkdem {
@@ -70,24 +71,25 @@ void write_vector_dataset(hid_t loc, const char* name, const std::vector<double>
   H5Dclose(d); H5Sclose(sp);
 }
 
-// A dataset growing along its first axis (time), chunked one time point at a time.
+// A dataset growing along its first axis (time, or collision rows), chunked `rows` entries at a time.
 struct Series {
   hid_t id = -1;
   int rank = 1;
   hsize_t dims[3] = {0, 0, 0};
   hid_t mem_type = H5T_NATIVE_DOUBLE;
 
-  void create(hid_t loc, const char* name, hid_t file_type, hid_t mtype, std::initializer_list<hsize_t> tail) {
+  void create(hid_t loc, const char* name, hid_t file_type, hid_t mtype, std::initializer_list<hsize_t> tail,
+              hsize_t rows = 1) {
     rank = 1 + static_cast<int>(tail.size());
     mem_type = mtype;
-    hsize_t maxd[3] = {H5S_UNLIMITED, 0, 0}, chunk[3] = {1, 0, 0};
+    hsize_t maxd[3] = {H5S_UNLIMITED, 0, 0}, chunk[3] = {rows, 0, 0};
     int k = 1;
     for (hsize_t t : tail) {
       dims[k] = t; maxd[k] = t;
       chunk[k] = (k == 1) ? std::max<hsize_t>(1, std::min<hsize_t>(t, 32768)) : t;
       ++k;
     }
-    if (rank == 1) chunk[0] = 1024;
+    if (rank == 1) chunk[0] = std::max<hsize_t>(rows, 1024);
     dims[0] = 0;
     const hid_t sp = H5Screate_simple(rank, dims, maxd);
     const hid_t pl = H5Pcreate(H5P_DATASET_CREATE);
@@ -95,18 +97,120 @@ struct Series {
     id = check_id(H5Dcreate2(loc, name, file_type, sp, H5P_DEFAULT, pl, H5P_DEFAULT), name);
     H5Pclose(pl); H5Sclose(sp);
   }
-  void append(const void* data) {
-    hsize_t start[3] = {dims[0], 0, 0}, count[3] = {1, dims[1], dims[2]};
-    dims[0] += 1;
-    check(H5Dset_extent(id, dims), "extend");
-    const hid_t fs = H5Dget_space(id);
-    H5Sselect_hyperslab(fs, H5S_SELECT_SET, start, nullptr, count, nullptr);
-    const hid_t ms = H5Screate_simple(rank, count, nullptr);
-    check(H5Dwrite(id, mem_type, ms, fs, H5P_DEFAULT, data), "append");
-    H5Sclose(ms); H5Sclose(fs);
+  // An existing series of a file being continued.
+  void open(hid_t loc, const char* name, hid_t mtype) {
+    mem_type = mtype;
+    id = check_id(H5Dopen2(loc, name, H5P_DEFAULT), name);
+    const hid_t sp = H5Dget_space(id);
+    rank = H5Sget_simple_extent_ndims(sp);
+    H5Sget_simple_extent_dims(sp, dims, nullptr);
+    H5Sclose(sp);
   }
+  void write_rows(hsize_t row, hsize_t count, const void* data) {
+    if (count == 0) return;
+    hsize_t start[3] = {row, 0, 0}, cnt[3] = {count, dims[1], dims[2]};
+    const hid_t fs = H5Dget_space(id);
+    H5Sselect_hyperslab(fs, H5S_SELECT_SET, start, nullptr, cnt, nullptr);
+    const hid_t ms = H5Screate_simple(rank, cnt, nullptr);
+    const herr_t st = H5Dwrite(id, mem_type, ms, fs, H5P_DEFAULT, data);
+    H5Sclose(ms); H5Sclose(fs);
+    check(st, "write");
+  }
+  void append_rows(hsize_t count, const void* data) {
+    if (count == 0) return;
+    const hsize_t row = dims[0];
+    dims[0] += count;
+    check(H5Dset_extent(id, dims), "extend");
+    write_rows(row, count, data);
+  }
+  void append(const void* data) { append_rows(1, data); }
   void close() { if (id >= 0) H5Dclose(id); id = -1; }
 };
+
+// Whole arrays of the checkpoint: [n] or [n, k] datasets, read back with their shape checked.
+void write_array(hid_t loc, const char* name, hid_t file_type, hid_t mem_type, const void* data, hsize_t n,
+                 hsize_t k = 0) {
+  const hsize_t dims[2] = {n, k};
+  const hid_t sp = H5Screate_simple(k ? 2 : 1, dims, nullptr);
+  const hid_t d = check_id(H5Dcreate2(loc, name, file_type, sp, H5P_DEFAULT, H5P_DEFAULT, H5P_DEFAULT), name);
+  if (n) check(H5Dwrite(d, mem_type, H5S_ALL, H5S_ALL, H5P_DEFAULT, data), name);
+  H5Dclose(d); H5Sclose(sp);
+}
+template <class T>
+void write_vec(hid_t loc, const char* name, hid_t file_type, hid_t mem_type, const std::vector<T>& v, hsize_t k = 0) {
+  const std::size_t per = k ? k : 1;
+  write_array(loc, name, file_type, mem_type, v.data(), v.size() * (sizeof(T) / H5Tget_size(mem_type)) / per, k);
+}
+template <class T>
+std::vector<T> read_vec(hid_t loc, const char* name, hid_t mem_type, const std::string& file) {
+  const hid_t d = H5Dopen2(loc, name, H5P_DEFAULT);
+  if (d < 0) throw std::runtime_error(file + ": /checkpoint/" + name + " is missing");
+  const hid_t sp = H5Dget_space(d);
+  const hssize_t count = H5Sget_simple_extent_npoints(sp);
+  H5Sclose(sp);
+  const std::size_t per = sizeof(T) / H5Tget_size(mem_type);
+  if (count % static_cast<hssize_t>(per) != 0) {
+    H5Dclose(d);
+    throw std::runtime_error(file + ": /checkpoint/" + name + " has the wrong shape");
+  }
+  std::vector<T> v(static_cast<std::size_t>(count) / per);
+  const herr_t st = count ? H5Dread(d, mem_type, H5S_ALL, H5S_ALL, H5P_DEFAULT, v.data()) : 0;
+  H5Dclose(d);
+  if (st < 0) throw std::runtime_error(file + ": cannot read /checkpoint/" + name);
+  return v;
+}
+template <class T>
+T read_scalar_attr(hid_t obj, const char* name, hid_t type, const std::string& file) {
+  T value{};
+  const hid_t a = H5Aopen(obj, name, H5P_DEFAULT);
+  if (a < 0) throw std::runtime_error(file + ": attribute '" + name + "' is missing");
+  const herr_t st = H5Aread(a, type, &value);
+  H5Aclose(a);
+  if (st < 0) throw std::runtime_error(file + ": cannot read attribute '" + name + "'");
+  return value;
+}
+std::string read_string_attr(hid_t obj, const char* name, const std::string& file) {
+  const hid_t a = H5Aopen(obj, name, H5P_DEFAULT);
+  if (a < 0) throw std::runtime_error(file + ": attribute '" + name + "' is missing");
+  const hid_t t = string_type();
+  char* p = nullptr;
+  const herr_t st = H5Aread(a, t, &p);
+  std::string v = p ? p : "";
+  if (p) H5free_memory(p);
+  H5Tclose(t); H5Aclose(a);
+  if (st < 0) throw std::runtime_error(file + ": cannot read attribute '" + name + "'");
+  return v;
+}
+std::string read_string_dataset(hid_t loc, const char* name, const std::string& file) {
+  const hid_t d = H5Dopen2(loc, name, H5P_DEFAULT);
+  if (d < 0) throw std::runtime_error(file + ": /run/" + name + " is missing");
+  const hid_t t = string_type();
+  char* p = nullptr;
+  const herr_t st = H5Dread(d, t, H5S_ALL, H5S_ALL, H5P_DEFAULT, &p);
+  std::string v = p ? p : "";
+  if (p) H5free_memory(p);
+  H5Tclose(t); H5Dclose(d);
+  if (st < 0) throw std::runtime_error(file + ": cannot read /run/" + name);
+  return v;
+}
+bool exists(hid_t loc, const char* name) { return H5Lexists(loc, name, H5P_DEFAULT) > 0; }
+
+// The open collisions of a checkpoint: one row of doubles per record.
+constexpr hsize_t kCollisionDoubles = 10;
+void pack_record(const CollisionRecord& r, double* d) {
+  const double v[kCollisionDoubles] = {r.time_start, r.time_end, r.max_total_force, r.max_normal_force,
+                                       r.max_tangential_force, r.normal_velocity, r.tangential_velocity,
+                                       r.contact_point.x, r.contact_point.y, r.contact_point.z};
+  std::copy(v, v + kCollisionDoubles, d);
+}
+CollisionRecord unpack_record(std::int64_t a, std::int64_t b, const double* d) {
+  CollisionRecord r;
+  r.particle_a = a; r.particle_b = b;
+  r.time_start = d[0]; r.time_end = d[1]; r.max_total_force = d[2]; r.max_normal_force = d[3];
+  r.max_tangential_force = d[4]; r.normal_velocity = d[5]; r.tangential_velocity = d[6];
+  r.contact_point = {d[7], d[8], d[9]};
+  return r;
+}
 
 }  // namespace
 
@@ -115,18 +219,33 @@ struct ResultWriter::Impl {
   Series time, position, velocity, angular_velocity, active;
   Series e_kin, e_rot, e_el, e_diss, e_ext, e_removed, e_bond, e_break;
   Series bond_active, bond_broken, bond_force, bond_moment;
+  Series c_a, c_b, c_t0, c_t1, c_ftot, c_fn, c_ft, c_vn, c_vt, c_point;
+  bool collisions = false;
+  std::vector<double> times;  // saved times (for the sidecar)
+  std::size_t particles = 0;
   std::vector<Vec3> zeros;
   std::vector<std::uint8_t> flags;
+  std::vector<Series*> all() {
+    return {&time, &position, &velocity, &angular_velocity, &active, &e_kin, &e_rot, &e_el, &e_diss, &e_ext,
+            &e_removed, &e_bond, &e_break, &bond_active, &bond_broken, &bond_force, &bond_moment,
+            &c_a, &c_b, &c_t0, &c_t1, &c_ftot, &c_fn, &c_ft, &c_vn, &c_vt, &c_point};
+  }
   void close() {
-    for (Series* s : {&time, &position, &velocity, &angular_velocity, &active, &e_kin, &e_rot, &e_el, &e_diss, &e_ext,
-                      &e_removed, &e_bond, &e_break, &bond_active, &bond_broken, &bond_force, &bond_moment})
-      s->close();
+    for (Series* s : all()) s->close();
     if (file >= 0) H5Fclose(file);
     file = -1;
   }
 };
 
-ResultWriter::ResultWriter(const std::string& path, const DemSystem& sys, const std::string& integrator, double step)
+namespace {
+const char* const kCollisionNames[] = {"particle_a", "particle_b", "time_start", "time_end", "max_total_force",
+                                       "max_normal_force", "max_tangential_force", "normal_velocity",
+                                       "tangential_velocity", "contact_point"};
+constexpr hsize_t kCollisionChunk = 4096;
+}  // namespace
+
+ResultWriter::ResultWriter(const std::string& path, const DemSystem& sys, const std::string& integrator, double step,
+                           const std::string& scene_origin)
     : impl_(new Impl), path_(path), partial_(path + ".partial") {
   H5Eset_auto2(H5E_DEFAULT, nullptr, nullptr);  // errors are reported through exceptions
   Impl& m = *impl_;
@@ -138,6 +257,7 @@ ResultWriter::ResultWriter(const std::string& path, const DemSystem& sys, const 
     write_scalar_attr<long long>(root, "format_version", H5T_NATIVE_LLONG, 1);
     write_string_attr(root, "arkdem_version", kVersion);
     write_string_attr(root, "scene_json", sys.scene().source_json);
+    write_string_attr(root, "scene_origin", scene_origin);
     write_string_attr(root, "integrator", integrator);
     write_scalar_attr<double>(root, "simulation_step", H5T_NATIVE_DOUBLE, step);
     write_scalar_attr<double>(root, "saving_step", H5T_NATIVE_DOUBLE, sys.scene().simulator.saving_step);
@@ -149,13 +269,7 @@ ResultWriter::ResultWriter(const std::string& path, const DemSystem& sys, const 
     const hid_t gp = H5Gcreate2(root, "particles", H5P_DEFAULT, H5P_DEFAULT, H5P_DEFAULT);
     write_vector_dataset(gp, "radius", sys.props().radius);
     write_vector_dataset(gp, "mass", sys.props().mass);
-    {
-      const hsize_t nn = n;
-      const hid_t sp = H5Screate_simple(1, &nn, nullptr);
-      const hid_t d = H5Dcreate2(gp, "material", H5T_STD_I32LE, sp, H5P_DEFAULT, H5P_DEFAULT, H5P_DEFAULT);
-      if (n) check(H5Dwrite(d, H5T_NATIVE_INT, H5S_ALL, H5S_ALL, H5P_DEFAULT, sys.props().material.data()), "material");
-      H5Dclose(d); H5Sclose(sp);
-    }
+    write_array(gp, "material", H5T_STD_I32LE, H5T_NATIVE_INT, sys.props().material.data(), n);
     m.position.create(gp, "position", H5T_IEEE_F64LE, H5T_NATIVE_DOUBLE, {n, 3});
     m.velocity.create(gp, "velocity", H5T_IEEE_F64LE, H5T_NATIVE_DOUBLE, {n, 3});
     m.angular_velocity.create(gp, "angular_velocity", H5T_IEEE_F64LE, H5T_NATIVE_DOUBLE, {n, 3});
@@ -177,11 +291,7 @@ ResultWriter::ResultWriter(const std::string& path, const DemSystem& sys, const 
       const hid_t gb = H5Gcreate2(root, "bonds", H5P_DEFAULT, H5P_DEFAULT, H5P_DEFAULT);
       std::vector<std::uint32_t> pairs;
       for (const Bond& b : sys.scene().bonds) { pairs.push_back(b.i); pairs.push_back(b.j); }
-      const hsize_t dims[2] = {nb, 2};
-      const hid_t sp = H5Screate_simple(2, dims, nullptr);
-      const hid_t d = H5Dcreate2(gb, "pairs", H5T_STD_U32LE, sp, H5P_DEFAULT, H5P_DEFAULT, H5P_DEFAULT);
-      check(H5Dwrite(d, H5T_NATIVE_UINT32, H5S_ALL, H5S_ALL, H5P_DEFAULT, pairs.data()), "bonds/pairs");
-      H5Dclose(d); H5Sclose(sp);
+      write_array(gb, "pairs", H5T_STD_U32LE, H5T_NATIVE_UINT32, pairs.data(), nb, 2);
       std::vector<double> diam;
       for (const Bond& b : sys.scene().bonds) diam.push_back(b.diameter);
       write_vector_dataset(gb, "diameter", diam);
@@ -191,7 +301,81 @@ ResultWriter::ResultWriter(const std::string& path, const DemSystem& sys, const 
       m.bond_moment.create(gb, "moment", H5T_IEEE_F64LE, H5T_NATIVE_DOUBLE, {nb, 3});
       H5Gclose(gb);
     }
+    if (sys.scene().simulator.save_collisions) {
+      m.collisions = true;
+      const hid_t gc = H5Gcreate2(root, "collisions", H5P_DEFAULT, H5P_DEFAULT, H5P_DEFAULT);
+      write_scalar_attr<double>(gc, "window_start", H5T_NATIVE_DOUBLE, sys.scene().simulator.collisions_from);
+      write_scalar_attr<double>(gc, "window_end", H5T_NATIVE_DOUBLE, sys.scene().simulator.collisions_to);
+      m.c_a.create(gc, kCollisionNames[0], H5T_STD_I64LE, H5T_NATIVE_INT64, {}, kCollisionChunk);
+      m.c_b.create(gc, kCollisionNames[1], H5T_STD_I64LE, H5T_NATIVE_INT64, {}, kCollisionChunk);
+      Series* d[] = {&m.c_t0, &m.c_t1, &m.c_ftot, &m.c_fn, &m.c_ft, &m.c_vn, &m.c_vt};
+      for (int k = 0; k < 7; ++k) d[k]->create(gc, kCollisionNames[2 + k], H5T_IEEE_F64LE, H5T_NATIVE_DOUBLE, {}, kCollisionChunk);
+      m.c_point.create(gc, kCollisionNames[9], H5T_IEEE_F64LE, H5T_NATIVE_DOUBLE, {3}, kCollisionChunk);
+      H5Gclose(gc);
+    }
+    m.particles = n;
     if (!sys.rotation()) m.zeros.assign(n, Vec3{});
+  } catch (...) {
+    m.close();
+    std::remove(partial_.c_str());
+    delete impl_;
+    impl_ = nullptr;
+    throw;
+  }
+}
+
+ResultWriter::ResultWriter(Continue, const std::string& path, const DemSystem& sys, double end_time)
+    : impl_(new Impl), path_(path), partial_(path + ".partial") {
+  H5Eset_auto2(H5E_DEFAULT, nullptr, nullptr);
+  std::error_code ec;
+  std::filesystem::copy_file(path_, partial_, std::filesystem::copy_options::overwrite_existing, ec);
+  if (ec) { delete impl_; impl_ = nullptr; throw std::runtime_error(partial_ + ": cannot copy the result to continue it: " + ec.message()); }
+  Impl& m = *impl_;
+  m.file = H5Fopen(partial_.c_str(), H5F_ACC_RDWR, H5P_DEFAULT);
+  try {
+    if (m.file < 0) throw std::runtime_error(path_ + ": cannot open the result file for writing");
+    const hid_t root = m.file;
+    for (const char* g : {"run", "checkpoint"})
+      if (exists(root, g)) check(H5Ldelete(root, g, H5P_DEFAULT), g);
+    {  // the new end time
+      const hid_t a = check_id(H5Aopen(root, "end_time", H5P_DEFAULT), "end_time");
+      check(H5Awrite(a, H5T_NATIVE_DOUBLE, &end_time), "end_time");
+      H5Aclose(a);
+    }
+    m.time.open(root, "time", H5T_NATIVE_DOUBLE);
+    m.position.open(root, "particles/position", H5T_NATIVE_DOUBLE);
+    m.velocity.open(root, "particles/velocity", H5T_NATIVE_DOUBLE);
+    m.angular_velocity.open(root, "particles/angular_velocity", H5T_NATIVE_DOUBLE);
+    m.active.open(root, "particles/active", H5T_NATIVE_UINT8);
+    m.e_kin.open(root, "energy/kinetic_translational", H5T_NATIVE_DOUBLE);
+    m.e_rot.open(root, "energy/kinetic_rotational", H5T_NATIVE_DOUBLE);
+    m.e_el.open(root, "energy/elastic", H5T_NATIVE_DOUBLE);
+    m.e_diss.open(root, "energy/dissipated", H5T_NATIVE_DOUBLE);
+    m.e_ext.open(root, "energy/external_work", H5T_NATIVE_DOUBLE);
+    m.e_removed.open(root, "energy/removed_by_domain", H5T_NATIVE_DOUBLE);
+    m.e_bond.open(root, "energy/elastic_bond", H5T_NATIVE_DOUBLE);
+    m.e_break.open(root, "energy/released_by_breakage", H5T_NATIVE_DOUBLE);
+    if (sys.has_bonds()) {
+      m.bond_active.open(root, "bonds/active", H5T_NATIVE_UINT8);
+      m.bond_broken.open(root, "bonds/broken", H5T_NATIVE_UINT8);
+      m.bond_force.open(root, "bonds/force", H5T_NATIVE_DOUBLE);
+      m.bond_moment.open(root, "bonds/moment", H5T_NATIVE_DOUBLE);
+    }
+    if (sys.scene().simulator.save_collisions) {
+      m.collisions = true;
+      m.c_a.open(root, "collisions/particle_a", H5T_NATIVE_INT64);
+      m.c_b.open(root, "collisions/particle_b", H5T_NATIVE_INT64);
+      Series* d[] = {&m.c_t0, &m.c_t1, &m.c_ftot, &m.c_fn, &m.c_ft, &m.c_vn, &m.c_vt, &m.c_point};
+      for (int k = 0; k < 8; ++k)
+        d[k]->open(root, (std::string("collisions/") + kCollisionNames[2 + k]).c_str(), H5T_NATIVE_DOUBLE);
+      collision_rows_ = m.c_a.dims[0];
+    }
+    if (m.position.dims[1] != sys.state().size()) throw std::runtime_error(path_ + ": the particle count differs from the scene's");
+    saved_ = m.time.dims[0];
+    m.times.resize(saved_);
+    if (saved_) check(H5Dread(m.time.id, H5T_NATIVE_DOUBLE, H5S_ALL, H5S_ALL, H5P_DEFAULT, m.times.data()), "time");
+    m.particles = sys.state().size();
+    if (!sys.rotation()) m.zeros.assign(m.particles, Vec3{});
   } catch (...) {
     m.close();
     std::remove(partial_.c_str());
@@ -213,6 +397,7 @@ void ResultWriter::append(double t, const DemSystem& sys) {
   const State& s = sys.state();
   const Energies e = sys.energies();
   m.time.append(&t);
+  m.times.push_back(t);
   m.position.append(s.x.data());
   m.velocity.append(s.v.data());
   m.angular_velocity.append(s.has_rotation() ? s.w.data() : m.zeros.data());
@@ -239,7 +424,115 @@ void ResultWriter::append(double t, const DemSystem& sys) {
   ++saved_;
 }
 
-void ResultWriter::finish(const RunSummary& r) {
+namespace {
+// Column-wise copies of records for one write.
+struct CollisionColumns {
+  std::vector<std::int64_t> a, b;
+  std::vector<double> d[7];
+  std::vector<Vec3> point;
+  explicit CollisionColumns(const std::vector<CollisionRecord>& rs) {
+    for (const CollisionRecord& r : rs) {
+      a.push_back(r.particle_a); b.push_back(r.particle_b);
+      const double v[7] = {r.time_start, r.time_end, r.max_total_force, r.max_normal_force, r.max_tangential_force,
+                           r.normal_velocity, r.tangential_velocity};
+      for (int k = 0; k < 7; ++k) d[k].push_back(v[k]);
+      point.push_back(r.contact_point);
+    }
+  }
+};
+}  // namespace
+
+void ResultWriter::append_collisions(const std::vector<CollisionRecord>& records) {
+  Impl& m = *impl_;
+  if (!m.collisions) throw std::logic_error("append_collisions: the scene does not save collisions");
+  if (records.empty()) return;
+  const CollisionColumns c(records);
+  const hsize_t k = records.size();
+  m.c_a.append_rows(k, c.a.data());
+  m.c_b.append_rows(k, c.b.data());
+  Series* d[] = {&m.c_t0, &m.c_t1, &m.c_ftot, &m.c_fn, &m.c_ft, &m.c_vn, &m.c_vt};
+  for (int j = 0; j < 7; ++j) d[j]->append_rows(k, c.d[j].data());
+  m.c_point.append_rows(k, c.point.data());
+  collision_rows_ += k;
+  H5Fflush(m.file, H5F_SCOPE_GLOBAL);
+}
+
+void ResultWriter::rewrite_collision(std::int64_t row, const CollisionRecord& r) {
+  Impl& m = *impl_;
+  if (row < 0 || static_cast<std::uint64_t>(row) >= collision_rows_) throw std::logic_error("rewrite_collision: no such row");
+  const CollisionColumns c({r});
+  const hsize_t at = static_cast<hsize_t>(row);
+  m.c_a.write_rows(at, 1, c.a.data());
+  m.c_b.write_rows(at, 1, c.b.data());
+  Series* d[] = {&m.c_t0, &m.c_t1, &m.c_ftot, &m.c_fn, &m.c_ft, &m.c_vn, &m.c_vt};
+  for (int j = 0; j < 7; ++j) d[j]->write_rows(at, 1, c.d[j].data());
+  m.c_point.write_rows(at, 1, c.point.data());
+}
+
+namespace {
+void write_checkpoint(hid_t file, const RunCheckpoint& cp) {
+  const hid_t g = check_id(H5Gcreate2(file, "checkpoint", H5P_DEFAULT, H5P_DEFAULT, H5P_DEFAULT), "checkpoint");
+  const SystemCheckpoint& c = cp.system;
+  const hid_t F = H5T_IEEE_F64LE, D = H5T_NATIVE_DOUBLE;
+  write_scalar_attr<unsigned long long>(g, "steps", H5T_NATIVE_ULLONG, cp.steps);
+  write_scalar_attr<double>(g, "time", D, cp.time);
+  write_scalar_attr<double>(g, "simulation_step", D, cp.step);
+  write_string_attr(g, "integrator", cp.integrator);
+  write_scalar_attr<double>(g, "dissipated", D, c.dissipated);
+  write_scalar_attr<double>(g, "removed", D, c.removed);
+  write_scalar_attr<double>(g, "released", D, c.released);
+  write_scalar_attr<double>(g, "initial_energy", D, c.initial_energy);
+  write_scalar_attr<double>(g, "elastic", D, c.elastic);
+  write_scalar_attr<double>(g, "elastic_bond", D, c.elastic_bond);
+  write_scalar_attr<unsigned long long>(g, "rebuilds", H5T_NATIVE_ULLONG, c.rebuilds);
+  write_scalar_attr<unsigned long long>(g, "collision_rows", H5T_NATIVE_ULLONG, cp.collision_rows);
+  write_vec(g, "x", F, D, c.state.x, 3);
+  write_vec(g, "v", F, D, c.state.v, 3);
+  write_vec(g, "w", F, D, c.state.w, 3);
+  write_vec(g, "active", H5T_STD_U8LE, H5T_NATIVE_UINT8, c.state.active);
+  write_vec(g, "shift", F, D, c.shift, 3);
+  write_vec(g, "x_at_build", F, D, c.x_at_build, 3);
+  write_vec(g, "pairs_first", H5T_STD_U32LE, H5T_NATIVE_UINT32, c.pairs.first);
+  write_vec(g, "pairs_second", H5T_STD_U32LE, H5T_NATIVE_UINT32, c.pairs.second);
+  write_vec(g, "wall_pairs_particle", H5T_STD_U32LE, H5T_NATIVE_UINT32, c.wall_pairs.first);
+  write_vec(g, "wall_pairs_wall", H5T_STD_U32LE, H5T_NATIVE_UINT32, c.wall_pairs.second);
+  write_vec(g, "pair_history", F, D, c.pair_history, 3);
+  write_vec(g, "wall_history", F, D, c.wall_history, 3);
+  write_vec(g, "pair_rate", F, D, c.pair_rate, 3);
+  write_vec(g, "wall_rate", F, D, c.wall_rate, 3);
+  write_vec(g, "bond_state", F, D, c.bond_state, 7);
+  write_vec(g, "bond_rate", F, D, c.bond_rate, 7);
+  write_vec(g, "bond_status", H5T_STD_U8LE, H5T_NATIVE_UINT8, c.bond_status);
+  write_vec(g, "bond_energy", F, D, c.bond_energy);
+  write_vec(g, "force", F, D, c.force, 3);
+  write_vec(g, "torque", F, D, c.torque, 3);
+  write_vec(g, "damping_force", F, D, c.damping_force, 3);
+  write_vec(g, "damping_torque", F, D, c.damping_torque, 3);
+  write_vec(g, "integrator_state", F, D, cp.integrator_state);
+  std::vector<std::int64_t> rows, a, b;
+  std::vector<double> data;
+  for (const OpenCollision& o : cp.open_collisions) {
+    rows.push_back(o.row); a.push_back(o.record.particle_a); b.push_back(o.record.particle_b);
+    data.resize(data.size() + kCollisionDoubles);
+    pack_record(o.record, data.data() + data.size() - kCollisionDoubles);
+  }
+  write_vec(g, "open_collision_row", H5T_STD_I64LE, H5T_NATIVE_INT64, rows);
+  write_vec(g, "open_collision_a", H5T_STD_I64LE, H5T_NATIVE_INT64, a);
+  write_vec(g, "open_collision_b", H5T_STD_I64LE, H5T_NATIVE_INT64, b);
+  write_vec(g, "open_collision_data", F, D, data, kCollisionDoubles);
+  H5Gclose(g);
+}
+
+std::string xdmf_name(const std::string& path) {
+  const std::filesystem::path p(path);
+  if (p.extension() == ".h5" || p.extension() == ".hdf5") return std::filesystem::path(p).replace_extension(".xdmf").string();
+  return path + ".xdmf";
+}
+}  // namespace
+
+std::string ResultWriter::xdmf_path() const { return xdmf_name(path_); }
+
+void ResultWriter::finish(const RunSummary& r, const RunCheckpoint* checkpoint) {
   Impl& m = *impl_;
   const hid_t g = check_id(H5Gcreate2(m.file, "run", H5P_DEFAULT, H5P_DEFAULT, H5P_DEFAULT), "run");
   write_string_dataset(g, "status", r.status);
@@ -251,11 +544,90 @@ void ResultWriter::finish(const RunSummary& r) {
   write_scalar_dataset<long long>(g, "rhs_evaluations", H5T_NATIVE_LLONG, static_cast<long long>(r.rhs_evaluations));
   write_scalar_dataset<long long>(g, "rejected_steps", H5T_NATIVE_LLONG, static_cast<long long>(r.rejected_steps));
   H5Gclose(g);
+  if (checkpoint) write_checkpoint(m.file, *checkpoint);
   m.close();
   std::error_code ec;
   std::filesystem::rename(partial_, path_, ec);
   if (ec) throw std::runtime_error(path_ + ": cannot move the finished result into place: " + ec.message());
   finished_ = true;
+  write_xdmf(xdmf_path(), std::filesystem::path(path_).filename().string(), m.particles, m.times);
+}
+
+StoredRun read_stored_run(const std::string& path) {
+  H5Eset_auto2(H5E_DEFAULT, nullptr, nullptr);
+  if (!std::filesystem::exists(path)) throw std::runtime_error(path + ": no such result file");
+  const hid_t f = H5Fopen(path.c_str(), H5F_ACC_RDONLY, H5P_DEFAULT);
+  if (f < 0) throw std::runtime_error(path + ": not a readable HDF5 file");
+  StoredRun s;
+  try {
+    if (read_string_attr(f, "format", path) != "arkdem-result") throw std::runtime_error(path + ": not an arkdem result file");
+    s.scene_json = read_string_attr(f, "scene_json", path);
+    s.scene_origin = H5Aexists(f, "scene_origin") > 0 ? read_string_attr(f, "scene_origin", path) : "";
+    s.integrator = read_string_attr(f, "integrator", path);
+    s.end_time = read_scalar_attr<double>(f, "end_time", H5T_NATIVE_DOUBLE, path);
+    if (!exists(f, "run")) throw std::runtime_error(path + ": /run is missing (the run did not end correctly)");
+    const hid_t g = H5Gopen2(f, "run", H5P_DEFAULT);
+    s.status = read_string_dataset(g, "status", path);
+    H5Gclose(g);
+    s.has_checkpoint = exists(f, "checkpoint");
+    if (s.has_checkpoint) {
+      const hid_t c = H5Gopen2(f, "checkpoint", H5P_DEFAULT);
+      RunCheckpoint& cp = s.checkpoint;
+      SystemCheckpoint& y = cp.system;
+      const hid_t D = H5T_NATIVE_DOUBLE;
+      cp.steps = read_scalar_attr<unsigned long long>(c, "steps", H5T_NATIVE_ULLONG, path);
+      cp.time = read_scalar_attr<double>(c, "time", D, path);
+      cp.step = read_scalar_attr<double>(c, "simulation_step", D, path);
+      cp.integrator = read_string_attr(c, "integrator", path);
+      y.dissipated = read_scalar_attr<double>(c, "dissipated", D, path);
+      y.removed = read_scalar_attr<double>(c, "removed", D, path);
+      y.released = read_scalar_attr<double>(c, "released", D, path);
+      y.initial_energy = read_scalar_attr<double>(c, "initial_energy", D, path);
+      y.elastic = read_scalar_attr<double>(c, "elastic", D, path);
+      y.elastic_bond = read_scalar_attr<double>(c, "elastic_bond", D, path);
+      y.rebuilds = read_scalar_attr<unsigned long long>(c, "rebuilds", H5T_NATIVE_ULLONG, path);
+      cp.collision_rows = read_scalar_attr<unsigned long long>(c, "collision_rows", H5T_NATIVE_ULLONG, path);
+      y.state.x = read_vec<Vec3>(c, "x", D, path);
+      y.state.v = read_vec<Vec3>(c, "v", D, path);
+      y.state.w = read_vec<Vec3>(c, "w", D, path);
+      y.state.active = read_vec<std::uint8_t>(c, "active", H5T_NATIVE_UINT8, path);
+      y.shift = read_vec<Vec3>(c, "shift", D, path);
+      y.x_at_build = read_vec<Vec3>(c, "x_at_build", D, path);
+      y.pairs.first = read_vec<std::uint32_t>(c, "pairs_first", H5T_NATIVE_UINT32, path);
+      y.pairs.second = read_vec<std::uint32_t>(c, "pairs_second", H5T_NATIVE_UINT32, path);
+      y.wall_pairs.first = read_vec<std::uint32_t>(c, "wall_pairs_particle", H5T_NATIVE_UINT32, path);
+      y.wall_pairs.second = read_vec<std::uint32_t>(c, "wall_pairs_wall", H5T_NATIVE_UINT32, path);
+      if (y.pairs.first.size() != y.pairs.second.size() || y.wall_pairs.first.size() != y.wall_pairs.second.size())
+        throw std::runtime_error(path + ": /checkpoint: the pair lists differ in length");
+      y.pair_history = read_vec<Vec3>(c, "pair_history", D, path);
+      y.wall_history = read_vec<Vec3>(c, "wall_history", D, path);
+      y.pair_rate = read_vec<Vec3>(c, "pair_rate", D, path);
+      y.wall_rate = read_vec<Vec3>(c, "wall_rate", D, path);
+      y.bond_state = read_vec<BondState>(c, "bond_state", D, path);
+      y.bond_rate = read_vec<BondState>(c, "bond_rate", D, path);
+      y.bond_status = read_vec<std::uint8_t>(c, "bond_status", H5T_NATIVE_UINT8, path);
+      y.bond_energy = read_vec<double>(c, "bond_energy", D, path);
+      y.force = read_vec<Vec3>(c, "force", D, path);
+      y.torque = read_vec<Vec3>(c, "torque", D, path);
+      y.damping_force = read_vec<Vec3>(c, "damping_force", D, path);
+      y.damping_torque = read_vec<Vec3>(c, "damping_torque", D, path);
+      cp.integrator_state = read_vec<double>(c, "integrator_state", D, path);
+      const auto rows = read_vec<std::int64_t>(c, "open_collision_row", H5T_NATIVE_INT64, path);
+      const auto a = read_vec<std::int64_t>(c, "open_collision_a", H5T_NATIVE_INT64, path);
+      const auto b = read_vec<std::int64_t>(c, "open_collision_b", H5T_NATIVE_INT64, path);
+      const auto data = read_vec<double>(c, "open_collision_data", D, path);
+      if (a.size() != rows.size() || b.size() != rows.size() || data.size() != rows.size() * kCollisionDoubles)
+        throw std::runtime_error(path + ": /checkpoint: the open collisions differ in length");
+      for (std::size_t k = 0; k < rows.size(); ++k)
+        cp.open_collisions.push_back({unpack_record(a[k], b[k], data.data() + k * kCollisionDoubles), rows[k]});
+      H5Gclose(c);
+    }
+  } catch (...) {
+    H5Fclose(f);
+    throw;
+  }
+  H5Fclose(f);
+  return s;
 }
 
 }  // namespace arkdem

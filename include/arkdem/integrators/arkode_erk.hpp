@@ -35,6 +35,11 @@ class ArkodeErk final : public Integrator {
   std::string name() const override { return settings_.name; }
   std::uint64_t force_evaluations() const override { return evaluations_; }
   std::uint64_t rejected_steps() const override;
+  // evaluations, rejected steps, t, t of the last commit, dissipation rate there, last step size (adaptive)
+  std::vector<double> save_state() const override;
+  // Recreates the ERKStep problem at the saved time on the restored system; the first stage is served by the
+  // restored force output, as it is by the post-step evaluation in an uninterrupted run.
+  void restore_state(DemSystem& sys, const std::vector<double>& state) override;
   const ButcherTable& table() const { return table_; }
 
  private:
@@ -64,6 +69,7 @@ class ArkodeErk final : public Integrator {
   bool rot_ = false, hist_ = false;
   double t_ = 0, h_fixed_ = 0;
   std::uint64_t evaluations_ = 1;
+  std::uint64_t rejected_before_ = 0;  // rejected steps of earlier ERKStep problems (a continued run)
   // first stage served by the post-step evaluation (see rhs())
   double cache_t_ = 0;
   bool cache_valid_ = false;

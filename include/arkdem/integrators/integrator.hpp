@@ -5,6 +5,7 @@
 #include <memory>
 #include <stdexcept>
 #include <string>
+#include <vector>
 
 #include "arkdem/scene.hpp"
 
@@ -29,6 +30,10 @@ class Integrator {
   // Force (right-hand-side) evaluations actually computed so far, and rejected steps (adaptive ARKODE).
   virtual std::uint64_t force_evaluations() const = 0;
   virtual std::uint64_t rejected_steps() const { return 0; }
+  // The integrator's own state for a checkpoint (counters, ARKODE's time and step), and restoring it after the
+  // system was restored from the same checkpoint: the next step is then exactly the uninterrupted run's.
+  virtual std::vector<double> save_state() const = 0;
+  virtual void restore_state(DemSystem& sys, const std::vector<double>& state) = 0;
 };
 
 // Builds the integrator named in `settings` for `sys` (whose forces of the initial state are computed).

@@ -1,0 +1,43 @@
+// Everything a run needs to go on bit-exactly from where it stopped (docs/results-format.md "/checkpoint"):
+// the system's dynamic state, its neighbour lists with their committed histories, the forces the next velocity
+// Verlet kick uses, the energy account, the integrator's own state, the step count, and the open collisions.
+#pragma once
+#include <cstdint>
+#include <string>
+#include <vector>
+
+#include "arkdem/bond/beam_bond.hpp"
+#include "arkdem/io/collisions.hpp"
+#include "arkdem/neighbor/cell_grid.hpp"
+#include "arkdem/state.hpp"
+
+namespace arkdem {
+
+struct SystemCheckpoint {
+  State state;
+  std::vector<Vec3> shift, x_at_build;  // periodic wraps so far; positions at the last neighbour build
+  PairList pairs, wall_pairs;
+  std::vector<Vec3> pair_history, wall_history;
+  std::vector<BondState> bond_state;
+  std::vector<std::uint8_t> bond_status;
+  std::vector<double> bond_energy;  // of the last evaluation (booked when a bond breaks or leaves)
+  std::vector<Vec3> force, torque, damping_force, damping_torque;  // of the last evaluation
+  std::vector<Vec3> pair_rate, wall_rate;                          // of the last evaluation (an RK first stage)
+  std::vector<BondState> bond_rate;
+  double elastic = 0, elastic_bond = 0;
+  double dissipated = 0, removed = 0, released = 0, initial_energy = 0;
+  std::uint64_t rebuilds = 0;
+};
+
+struct RunCheckpoint {
+  SystemCheckpoint system;
+  std::uint64_t steps = 0;  // simulator steps done
+  double time = 0;          // simulated time reached
+  double step = 0;          // simulation step
+  std::string integrator;
+  std::vector<double> integrator_state;  // Integrator::save_state()
+  std::vector<OpenCollision> open_collisions;
+  std::uint64_t collision_rows = 0;  // rows already in /collisions
+};
+
+}  // namespace arkdem
