@@ -102,6 +102,7 @@ void Simulator::write_collisions(ResultWriter* writer, bool final) {
     recorder_->assign_rows(static_cast<std::int64_t>(writer->collision_rows()));
     std::vector<CollisionRecord> fresh;
     for (const OpenCollision& c : recorder_->open()) {
+      if (!c.written()) continue;
       if (c.row >= static_cast<std::int64_t>(writer->collision_rows())) fresh.push_back(c.record);
       else writer->rewrite_collision(c.row, c.record);
     }

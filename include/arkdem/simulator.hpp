@@ -61,6 +61,8 @@ class Simulator {
   // Writes a one-time-point result file of the current state (with its checkpoint and XDMF sidecar).
   void write_snapshot(const std::string& path, const std::string& status) const;
   const CollisionRecorder* collisions() const { return recorder_.get(); }
+  // Records handed to the file per write (default 4096); memory for finished records is bounded by it.
+  void set_collision_chunk(std::size_t rows) { if (recorder_) recorder_->set_chunk(rows); }
 
  private:
   void set_total_steps();

@@ -17,6 +17,7 @@ std::uint64_t key_of(const CollisionRecord& r) {
                           : pair_key(static_cast<std::uint32_t>(r.particle_a), static_cast<std::uint32_t>(r.particle_b));
 }
 constexpr std::uint32_t kNoIndex = 0xffffffffu;
+constexpr std::int64_t kIgnored = -2;  // row of a contact that began before the window: followed, never written
 }  // namespace
 
 CollisionRecorder::CollisionRecorder(DemSystem& sys, double from, double to, std::size_t chunk)
@@ -47,7 +48,7 @@ void CollisionRecorder::remap(const DemSystem& sys) {
     }
 }
 
-std::int32_t CollisionRecorder::start(const DemSystem& sys, std::uint32_t index, bool wall, double t) {
+std::int32_t CollisionRecorder::start(const DemSystem& sys, std::uint32_t index, bool wall, double t, bool ignored) {
   const State& s = sys.state();
   const ParticleProps& pr = sys.props();
   CollisionRecord r;
@@ -82,7 +83,7 @@ std::int32_t CollisionRecorder::start(const DemSystem& sys, std::uint32_t index,
   std::int32_t slot;
   if (!free_.empty()) { slot = free_.back(); free_.pop_back(); }
   else { slot = static_cast<std::int32_t>(slots_.size()); slots_.emplace_back(); }
-  slots_[slot] = Slot{{r, -1}, key_of(r), index, wall, 0};
+  slots_[slot] = Slot{{r, ignored ? kIgnored : -1}, key_of(r), index, wall, 0};
   return slot;
 }
 
@@ -90,7 +91,9 @@ void CollisionRecorder::observe(const DemSystem& sys, double t) {
   if (sys.rebuilds() != rebuilds_seen_) remap(sys);
   const std::uint64_t gen = ++generation_;
   const ForceOutput& f = sys.forces();
-  const bool window = t >= from_ && t <= to_;
+  // Before the window, contacts are followed (so that one already closed when the window opens is not taken for
+  // a new collision) but never written; after it, new contacts are not followed.
+  const bool before = t < from_, after = t > to_;
   auto update = [&](std::int32_t slot, double fn, double ft) {
     CollisionRecord& r = slots_[slot].c.record;
     r.max_normal_force = std::max(r.max_normal_force, fn);
@@ -102,8 +105,8 @@ void CollisionRecorder::observe(const DemSystem& sys, double t) {
     if (!f.pair_touch[p]) continue;
     std::int32_t s = pair_slot_[p];
     if (s < 0) {
-      if (!window) continue;
-      s = pair_slot_[p] = start(sys, static_cast<std::uint32_t>(p), false, t);
+      if (after) continue;
+      s = pair_slot_[p] = start(sys, static_cast<std::uint32_t>(p), false, t, before);
     }
     update(s, f.pair_fn[p], f.pair_ft[p]);
   }
@@ -111,8 +114,8 @@ void CollisionRecorder::observe(const DemSystem& sys, double t) {
     if (!f.wall_touch[q]) continue;
     std::int32_t s = wall_slot_[q];
     if (s < 0) {
-      if (!window) continue;
-      s = wall_slot_[q] = start(sys, static_cast<std::uint32_t>(q), true, t);
+      if (after) continue;
+      s = wall_slot_[q] = start(sys, static_cast<std::uint32_t>(q), true, t, before);
     }
     update(s, f.wall_fn[q], f.wall_ft[q]);
   }
@@ -122,8 +125,8 @@ void CollisionRecorder::observe(const DemSystem& sys, double t) {
     if (sl.seen == 0 || sl.seen == gen) continue;
     sl.c.record.time_end = t;
     if (sl.c.row >= 0) rewrites_.push_back(sl.c);
-    else finished_.push_back(sl.c.record);
-    ++recorded_;
+    else if (sl.c.row != kIgnored) finished_.push_back(sl.c.record);
+    recorded_ += sl.c.row != kIgnored;
     if (sl.index != kNoIndex) (sl.wall ? wall_slot_ : pair_slot_)[sl.index] = -1;
     sl.seen = 0;
     free_.push_back(static_cast<std::int32_t>(s));
@@ -137,9 +140,15 @@ std::vector<OpenCollision> CollisionRecorder::open() const {
   return out;
 }
 
+std::uint64_t CollisionRecorder::open_recorded() const {
+  std::uint64_t k = 0;
+  for (const Slot& s : slots_) k += s.seen != 0 && s.c.row != kIgnored;
+  return k;
+}
+
 void CollisionRecorder::assign_rows(std::int64_t row) {
   for (Slot& s : slots_)
-    if (s.seen != 0 && s.c.row < 0) s.c.row = row++;
+    if (s.seen != 0 && s.c.row == -1) s.c.row = row++;
 }
 
 void CollisionRecorder::restore(const std::vector<OpenCollision>& open) {

@@ -1,11 +1,24 @@
 // Measures one impact by stepping the simulator: contact start/end (overlap zero crossings, interpolated
 // between steps), peak overlap, peak contact force and the velocities after separation.
 #pragma once
+#include <cmath>
 #include <functional>
 
 #include "arkdem/simulator.hpp"
 
 namespace arkdem::test {
+
+// Hertz normal impact (Johnson 1985, sec. 11.4; Chung & Ooi 2011 tests 1-2):
+//   d_max = (15 m* v^2 / (16 E* sqrt(R*)))^{2/5},  F_max = 4/3 E* sqrt(R*) d_max^{3/2},
+//   t_c = (4/5) B(2/5, 1/2) d_max / v = 2.9432 d_max / v.   v is the relative normal speed.
+struct Hertz {
+  double e_star, r_eff, m_eff, v;
+  double d_max() const { return std::pow(15 * m_eff * v * v / (16 * e_star * std::sqrt(r_eff)), 0.4); }
+  double f_max() const { return 4.0 / 3.0 * e_star * std::sqrt(r_eff) * std::pow(d_max(), 1.5); }
+  double t_c() const { return 0.8 * std::tgamma(0.4) * std::tgamma(0.5) / std::tgamma(0.9) * d_max() / v; }
+};
+
+inline double sphere_mass(double r, double rho) { return 4.0 / 3.0 * M_PI * r * r * r * rho; }
 
 struct ImpactRecord {
   double t_start = -1, t_end = -1, max_overlap = 0, max_force = 0;

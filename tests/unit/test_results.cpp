@@ -7,57 +7,13 @@
 #include <filesystem>
 
 #include "arkdem/simulator.hpp"
+#include "support/h5.hpp"
 #include "support/scenes.hpp"
 
 using namespace arkdem;
 using namespace arkdem::test;
 
 namespace {
-// Unique per process: the suite runs at 1 and 2 threads in parallel.
-std::string temp_file(const std::string& name) {
-  return (std::filesystem::temp_directory_path() / (std::to_string(getpid()) + "_" + name)).string();
-}
-
-std::vector<hsize_t> dims_of(hid_t f, const char* name) {
-  const hid_t d = H5Dopen2(f, name, H5P_DEFAULT);
-  EXPECT_GE(d, 0) << name;
-  const hid_t sp = H5Dget_space(d);
-  std::vector<hsize_t> dims(H5Sget_simple_extent_ndims(sp));
-  H5Sget_simple_extent_dims(sp, dims.data(), nullptr);
-  H5Sclose(sp); H5Dclose(d);
-  return dims;
-}
-std::vector<double> read_doubles(hid_t f, const char* name) {
-  std::vector<hsize_t> dims = dims_of(f, name);
-  std::size_t n = 1;
-  for (auto x : dims) n *= x;
-  std::vector<double> v(n);
-  const hid_t d = H5Dopen2(f, name, H5P_DEFAULT);
-  H5Dread(d, H5T_NATIVE_DOUBLE, H5S_ALL, H5S_ALL, H5P_DEFAULT, v.data());
-  H5Dclose(d);
-  return v;
-}
-std::string read_string(hid_t f, const char* name) {
-  const hid_t d = H5Dopen2(f, name, H5P_DEFAULT);
-  const hid_t t = H5Dget_type(d);
-  char* p = nullptr;
-  H5Dread(d, t, H5S_ALL, H5S_ALL, H5P_DEFAULT, &p);
-  std::string s = p ? p : "";
-  H5free_memory(p);
-  H5Tclose(t); H5Dclose(d);
-  return s;
-}
-std::string read_string_attr(hid_t f, const char* name) {
-  const hid_t a = H5Aopen(f, name, H5P_DEFAULT);
-  const hid_t t = H5Aget_type(a);
-  char* p = nullptr;
-  H5Aread(a, t, &p);
-  std::string s = p ? p : "";
-  H5free_memory(p);
-  H5Tclose(t); H5Aclose(a);
-  return s;
-}
-
 // Runs the simulator into a fresh result file at `path`.
 RunSummary run_into(Simulator& sim, const std::string& path) {
   std::filesystem::remove(path);

@@ -16,15 +16,6 @@ using namespace arkdem::test;
 
 namespace {
 
-struct Hertz {
-  double e_star, r_eff, m_eff, v;
-  double d_max() const { return std::pow(15 * m_eff * v * v / (16 * e_star * std::sqrt(r_eff)), 0.4); }
-  double f_max() const { return 4.0 / 3.0 * e_star * std::sqrt(r_eff) * std::pow(d_max(), 1.5); }
-  double t_c() const { return 0.8 * std::tgamma(0.4) * std::tgamma(0.5) / std::tgamma(0.9) * d_max() / v; }
-};
-
-double sphere_mass(double r, double rho) { return 4.0 / 3.0 * M_PI * r * r * r * rho; }
-
 double pair_overlap(const DemSystem& s) {
   const auto& x = s.state().x;
   return s.props().radius[0] + s.props().radius[1] - norm(x[0] - x[1]);

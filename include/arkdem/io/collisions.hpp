@@ -26,11 +26,13 @@ struct CollisionRecord {
   Vec3 contact_point;              // at first touch: the middle of the overlap (on the plane for a wall)
 };
 
-// A collision still open, with the row it already has in the file (-1 if none): kept in the checkpoint, so that a
-// continued run goes on with it and rewrites that row when it ends.
+// A collision still open, with the row it already has in the file (-1 if none; -2 for a contact that began before
+// the window, followed but never written): kept in the checkpoint, so that a continued run goes on with it and
+// rewrites that row when it ends.
 struct OpenCollision {
   CollisionRecord record;
   std::int64_t row = -1;
+  bool written() const { return row != -2; }
 };
 
 class CollisionRecorder {
@@ -48,10 +50,12 @@ class CollisionRecorder {
   std::vector<OpenCollision>& rewrites() { return rewrites_; }
   // Open collisions (for the end of the run and the checkpoint), and restoring them in a continued run.
   std::vector<OpenCollision> open() const;
+  std::uint64_t open_recorded() const;  // open ones that will be written (inside the window)
   // Gives open collisions without a row the rows first_row, first_row + 1, ... (in the order of open()).
   void assign_rows(std::int64_t first_row);
   void restore(const std::vector<OpenCollision>& open);
-  std::uint64_t recorded() const { return recorded_; }
+  std::uint64_t recorded() const { return recorded_ + open_recorded(); }  // collisions written or to be written
+  void set_chunk(std::size_t chunk) { chunk_ = chunk; }
 
  private:
   struct Slot {
@@ -62,7 +66,7 @@ class CollisionRecorder {
     std::uint64_t seen;    // last observation in contact
   };
   void remap(const DemSystem& sys);  // after a neighbour rebuild
-  std::int32_t start(const DemSystem& sys, std::uint32_t index, bool wall, double t);
+  std::int32_t start(const DemSystem& sys, std::uint32_t index, bool wall, double t, bool ignored);
 
   double from_, to_;
   std::size_t chunk_;
