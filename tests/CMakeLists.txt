@@ -27,7 +27,8 @@ foreach(nt 1 2)
                        PROPERTIES TIMEOUT 300 ENVIRONMENT "OMP_NUM_THREADS=${nt}")
 endforeach()
 
-add_executable(arkdem_cli_tests cli/test_bad_input.cpp)
+add_executable(arkdem_cli_tests cli/test_bad_input.cpp cli/test_run_control.cpp)
+target_include_directories(arkdem_cli_tests PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})
 target_link_libraries(arkdem_cli_tests PRIVATE GTest::gtest_main nlohmann_json::nlohmann_json hdf5::hdf5)
 target_compile_definitions(arkdem_cli_tests PRIVATE ARKDEM_EXE="$<TARGET_FILE:arkdem>"
                                                    ARKDEM_TEST_DATA="${CMAKE_CURRENT_SOURCE_DIR}/data")

@@ -83,9 +83,6 @@ std::string snapshot_prefix(const std::string& out) {
 int execute(arkdem::Simulator& sim, arkdem::ResultWriter& writer, const std::string& out, bool quiet,
             const char* what) {
   const arkdem::Scene& sc = sim.system().scene();
-  std::signal(SIGINT, on_signal);
-  std::signal(SIGTERM, on_signal);
-  std::signal(SIGUSR1, on_pause_signal);
   arkdem::RunOptions opts;
   opts.progress = !quiet && isatty(STDERR_FILENO);
   opts.stop = &g_stop;
@@ -426,6 +423,10 @@ int main(int argc, char** argv) {
   }
   try {
     if (*run) {
+      // Installed before anything is loaded: a signal that comes early is acted on at the first step.
+      std::signal(SIGINT, on_signal);
+      std::signal(SIGTERM, on_signal);
+      std::signal(SIGUSR1, on_pause_signal);
       if (!continue_path.empty()) {
         if (!scene_path.empty() || !out.empty() || !integrator.empty()) {
           std::cerr << "run --continue RESULT: takes no scene, --output or --integrator (the result file has them)\n";
