@@ -310,6 +310,22 @@ json bonded() {
 }
 }  // namespace
 
+TEST_F(Cli, CollisionWindowRules) {
+  json j = valid();
+  j["simulator"]["collisions_window"] = {0, 1e-3};
+  expect_rejected(j, {"simulator.collisions_window", "needs \"save_collisions\": true"});
+  j["simulator"]["save_collisions"] = true;
+  j["simulator"]["collisions_window"] = {1e-3};
+  expect_rejected(j, {"simulator.collisions_window", "array [t0, t1]"});
+  j["simulator"]["collisions_window"] = {-1, 1e-3};
+  expect_rejected(j, {"simulator.collisions_window[0]", "must be >= 0"});
+  j["simulator"]["collisions_window"] = {1e-3, 1e-3};
+  expect_rejected(j, {"simulator.collisions_window[1]", "must exceed collisions_window[0]"});
+  j["simulator"]["save_collisions"] = "yes";
+  j["simulator"].erase("collisions_window");
+  expect_rejected(j, {"simulator.save_collisions"});
+}
+
 TEST_F(Cli, BondRules) {
   json j = bonded();
   j["bonds"][0]["particles"] = {0, 3};

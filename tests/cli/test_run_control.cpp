@@ -3,6 +3,8 @@
 // and resumes; after kill -9 the .partial file is readable up to its last save; `run --continue` end to end and
 // its bad input; every XDMF reference points at an existing dataset of the right shape.
 #include <fcntl.h>
+#include <poll.h>
+#include <pty.h>
 #include <signal.h>
 #include <sys/wait.h>
 #include <unistd.h>
@@ -190,6 +192,44 @@ TEST_F(RunControl, SigusrOneAgainResumes) {
   kill(pid, SIGINT);
   expect_stopped(wait_exit(pid), 130);
   EXPECT_GT(read_stored(out()).steps, sn.steps) << "stepping went on after the second SIGUSR1";
+}
+
+TEST_F(RunControl, KeyPTogglesThePauseOnATerminal) {
+  // The run on a pseudo-terminal (so stdin and stderr are terminals and the live line is on): p pauses with a
+  // snapshot, p again resumes.
+  int master = -1;
+  const pid_t pid = forkpty(&master, nullptr, nullptr, nullptr);
+  ASSERT_GE(pid, 0);
+  if (pid == 0) {
+    execl(ARKDEM_EXE, ARKDEM_EXE, "run", long_scene().c_str(), "-o", out().c_str(), "--threads", "1", nullptr);
+    _exit(127);
+  }
+  std::string screen;
+  auto drain = [&] {
+    char buf[4096];
+    pollfd fd{master, POLLIN, 0};
+    while (poll(&fd, 1, 0) > 0 && (fd.revents & POLLIN)) {
+      const ssize_t n = read(master, buf, sizeof buf);
+      if (n <= 0) break;
+      screen.append(buf, static_cast<std::size_t>(n));
+    }
+  };
+  ASSERT_TRUE(wait_for([&] { drain(); return screen.find("p pauses") != std::string::npos; })) << screen;
+  std::this_thread::sleep_for(500ms);
+  ASSERT_EQ(::write(master, "p", 1), 1);
+  ASSERT_TRUE(wait_for([&] { drain(); return !snapshots().empty(); })) << screen;
+  const Stored sn = read_stored(snapshots().front().string());
+  EXPECT_EQ(sn.status, "paused");
+  ASSERT_TRUE(wait_for([&] { drain(); return screen.find("p or SIGUSR1 resumes") != std::string::npos; })) << screen;
+  ASSERT_EQ(::write(master, "p", 1), 1);
+  for (int k = 0; k < 35; ++k) { drain(); std::this_thread::sleep_for(20ms); }
+  kill(pid, SIGINT);
+  int code = -1;
+  ASSERT_TRUE(wait_for([&] { drain(); int st = 0; if (waitpid(pid, &st, WNOHANG) != pid) return false;
+                             code = WIFEXITED(st) ? WEXITSTATUS(st) : -1; return true; })) << screen;
+  close(master);
+  EXPECT_EQ(code, 130) << screen;
+  EXPECT_GT(read_stored(out()).steps, sn.steps) << "stepping went on after the second p";
 }
 
 TEST_F(RunControl, KillNineLeavesAPartialFileReadableUpToItsLastSave) {
