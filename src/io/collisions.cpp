@@ -16,7 +16,6 @@ std::uint64_t key_of(const CollisionRecord& r) {
   return r.particle_b < 0 ? wall_key(static_cast<std::uint32_t>(r.particle_a), static_cast<std::uint32_t>(-1 - r.particle_b))
                           : pair_key(static_cast<std::uint32_t>(r.particle_a), static_cast<std::uint32_t>(r.particle_b));
 }
-constexpr std::uint32_t kNoIndex = 0xffffffffu;
 constexpr std::int64_t kIgnored = -2;  // row of a contact that began before the window: followed, never written
 }  // namespace
 
@@ -25,26 +24,50 @@ CollisionRecorder::CollisionRecorder(DemSystem& sys, double from, double to, std
   sys.request_contact_forces();
 }
 
-void CollisionRecorder::remap(const DemSystem& sys) {
+CollisionRecord CollisionRecorder::with_maxima(const Slot& s) const {
+  CollisionRecord r = s.c.record;
+  if (s.index != kNone) {
+    const Max& m = (s.wall ? wall_max_ : pair_max_)[s.index];
+    r.max_normal_force = m.normal;
+    r.max_tangential_force = m.tangential;
+    r.max_total_force = m.total;
+  }
+  return r;
+}
+
+// The lists were rebuilt: open collisions move to their pair's new position (found by key), their maxima with them;
+// one whose pair is no longer a candidate cannot be in contact and ends now.
+void CollisionRecorder::remap(const DemSystem& sys, double t) {
   rebuilds_seen_ = sys.rebuilds();
   std::unordered_map<std::uint64_t, std::int32_t> where;
-  for (std::size_t s = 0; s < slots_.size(); ++s)
-    if (slots_[s].seen != 0) where.emplace(slots_[s].key, static_cast<std::int32_t>(s));
-  for (Slot& s : slots_) s.index = kNoIndex;
+  for (std::size_t s = 0; s < slots_.size(); ++s) {
+    Slot& sl = slots_[s];
+    if (!sl.used) continue;
+    sl.c.record = with_maxima(sl);
+    sl.index = kNone;
+    where.emplace(sl.key, static_cast<std::int32_t>(s));
+  }
   const PairList& pl = sys.pairs();
   const PairList& wl = sys.wall_pairs();
   pair_slot_.assign(pl.size(), -1);
   wall_slot_.assign(wl.size(), -1);
+  pair_max_.resize(pl.size());
+  wall_max_.resize(wl.size());
   if (where.empty()) return;
-  for (std::size_t p = 0; p < pl.size(); ++p)
-    if (auto it = where.find(pair_key(pl.first[p], pl.second[p])); it != where.end()) {
-      pair_slot_[p] = it->second;
-      slots_[it->second].index = static_cast<std::uint32_t>(p);
-    }
-  for (std::size_t q = 0; q < wl.size(); ++q)
-    if (auto it = where.find(wall_key(wl.first[q], wl.second[q])); it != where.end()) {
-      wall_slot_[q] = it->second;
-      slots_[it->second].index = static_cast<std::uint32_t>(q);
+  auto attach = [&](std::uint64_t key, std::uint32_t index, std::vector<std::int32_t>& slot_of, std::vector<Max>& max) {
+    const auto it = where.find(key);
+    if (it == where.end()) return;
+    Slot& sl = slots_[it->second];
+    slot_of[index] = it->second;
+    sl.index = index;
+    max[index] = {sl.c.record.max_normal_force, sl.c.record.max_tangential_force, sl.c.record.max_total_force};
+  };
+  for (std::size_t p = 0; p < pl.size(); ++p) attach(pair_key(pl.first[p], pl.second[p]), static_cast<std::uint32_t>(p), pair_slot_, pair_max_);
+  for (std::size_t q = 0; q < wl.size(); ++q) attach(wall_key(wl.first[q], wl.second[q]), static_cast<std::uint32_t>(q), wall_slot_, wall_max_);
+  for (std::size_t s = 0; s < slots_.size(); ++s)
+    if (slots_[s].used && slots_[s].index == kNone) {
+      const CollisionRecord& r = slots_[s].c.record;
+      close(static_cast<std::int32_t>(s), {r.max_normal_force, r.max_tangential_force, r.max_total_force}, t);
     }
 }
 
@@ -83,72 +106,73 @@ std::int32_t CollisionRecorder::start(const DemSystem& sys, std::uint32_t index,
   std::int32_t slot;
   if (!free_.empty()) { slot = free_.back(); free_.pop_back(); }
   else { slot = static_cast<std::int32_t>(slots_.size()); slots_.emplace_back(); }
-  slots_[slot] = Slot{{r, ignored ? kIgnored : -1}, key_of(r), index, wall, 0};
+  slots_[slot] = Slot{{r, ignored ? kIgnored : -1}, key_of(r), index, wall, true};
+  (wall ? wall_max_ : pair_max_)[index] = {0, 0, 0};
   return slot;
 }
 
+void CollisionRecorder::close(std::int32_t slot, const Max& m, double t) {
+  Slot& sl = slots_[slot];
+  CollisionRecord& r = sl.c.record;
+  r.max_normal_force = m.normal;
+  r.max_tangential_force = m.tangential;
+  r.max_total_force = m.total;
+  r.time_end = t;
+  if (sl.c.row >= 0) rewrites_.push_back(sl.c);
+  else if (sl.c.row != kIgnored) finished_.push_back(r);
+  recorded_ += sl.c.row != kIgnored;
+  sl.used = false;
+  free_.push_back(slot);
+}
+
 void CollisionRecorder::observe(const DemSystem& sys, double t) {
-  if (sys.rebuilds() != rebuilds_seen_) remap(sys);
-  const std::uint64_t gen = ++generation_;
+  if (sys.rebuilds() != rebuilds_seen_) remap(sys, t);
   const ForceOutput& f = sys.forces();
   // Before the window, contacts are followed (so that one already closed when the window opens is not taken for
   // a new collision) but never written; after it, new contacts are not followed.
   const bool before = t < from_, after = t > to_;
-  auto update = [&](std::int32_t slot, double fn, double ft) {
-    CollisionRecord& r = slots_[slot].c.record;
-    r.max_normal_force = std::max(r.max_normal_force, fn);
-    r.max_tangential_force = std::max(r.max_tangential_force, ft);
-    r.max_total_force = std::max(r.max_total_force, std::sqrt(fn * fn + ft * ft));
-    slots_[slot].seen = gen;
+  // One streamed pass per list: a closed contact without a slot starts a collision, one with a slot updates its
+  // maxima, an open contact with a slot ends it.
+  auto pass = [&](const std::vector<std::uint8_t>& touch, std::vector<std::int32_t>& slot_of, std::vector<Max>& max,
+                  const std::vector<double>& fn, const std::vector<double>& ft, bool wall) {
+    for (std::size_t p = 0, np = touch.size(); p < np; ++p) {
+      std::int32_t s = slot_of[p];
+      if (touch[p]) {
+        if (s < 0) {
+          if (after) continue;
+          s = slot_of[p] = start(sys, static_cast<std::uint32_t>(p), wall, t, before);
+        }
+        Max& m = max[p];
+        const double a = fn[p], b = ft[p];
+        m.normal = std::max(m.normal, a);
+        m.tangential = std::max(m.tangential, b);
+        m.total = std::max(m.total, std::sqrt(a * a + b * b));
+      } else if (s >= 0) {
+        close(s, max[p], t);
+        slot_of[p] = -1;
+      }
+    }
   };
-  for (std::size_t p = 0, np = f.pair_touch.size(); p < np; ++p) {
-    if (!f.pair_touch[p]) continue;
-    std::int32_t s = pair_slot_[p];
-    if (s < 0) {
-      if (after) continue;
-      s = pair_slot_[p] = start(sys, static_cast<std::uint32_t>(p), false, t, before);
-    }
-    update(s, f.pair_fn[p], f.pair_ft[p]);
-  }
-  for (std::size_t q = 0, nw = f.wall_touch.size(); q < nw; ++q) {
-    if (!f.wall_touch[q]) continue;
-    std::int32_t s = wall_slot_[q];
-    if (s < 0) {
-      if (after) continue;
-      s = wall_slot_[q] = start(sys, static_cast<std::uint32_t>(q), true, t, before);
-    }
-    update(s, f.wall_fn[q], f.wall_ft[q]);
-  }
-  // Open collisions not seen in contact now have ended.
-  for (std::size_t s = 0; s < slots_.size(); ++s) {
-    Slot& sl = slots_[s];
-    if (sl.seen == 0 || sl.seen == gen) continue;
-    sl.c.record.time_end = t;
-    if (sl.c.row >= 0) rewrites_.push_back(sl.c);
-    else if (sl.c.row != kIgnored) finished_.push_back(sl.c.record);
-    recorded_ += sl.c.row != kIgnored;
-    if (sl.index != kNoIndex) (sl.wall ? wall_slot_ : pair_slot_)[sl.index] = -1;
-    sl.seen = 0;
-    free_.push_back(static_cast<std::int32_t>(s));
-  }
+  pass(f.pair_touch, pair_slot_, pair_max_, f.pair_fn, f.pair_ft, false);
+  pass(f.wall_touch, wall_slot_, wall_max_, f.wall_fn, f.wall_ft, true);
 }
 
 std::vector<OpenCollision> CollisionRecorder::open() const {
   std::vector<OpenCollision> out;
   for (const Slot& s : slots_)
-    if (s.seen != 0) out.push_back(s.c);
+    if (s.used) out.push_back({with_maxima(s), s.c.row});
   return out;
 }
 
 std::uint64_t CollisionRecorder::open_recorded() const {
   std::uint64_t k = 0;
-  for (const Slot& s : slots_) k += s.seen != 0 && s.c.row != kIgnored;
+  for (const Slot& s : slots_) k += s.used && s.c.row != kIgnored;
   return k;
 }
 
 void CollisionRecorder::assign_rows(std::int64_t row) {
   for (Slot& s : slots_)
-    if (s.seen != 0 && s.c.row == -1) s.c.row = row++;
+    if (s.used && s.c.row == -1) s.c.row = row++;
 }
 
 void CollisionRecorder::restore(const std::vector<OpenCollision>& open) {
@@ -157,10 +181,9 @@ void CollisionRecorder::restore(const std::vector<OpenCollision>& open) {
   for (const OpenCollision& c : open) {
     CollisionRecord r = c.record;
     r.time_end = -1;
-    slots_.push_back(Slot{{r, c.row}, key_of(r), kNoIndex, r.particle_b < 0, 1});
+    slots_.push_back(Slot{{r, c.row}, key_of(r), kNone, r.particle_b < 0, true});
   }
-  generation_ = 1;
-  rebuilds_seen_ = std::numeric_limits<std::size_t>::max();  // remapped onto the lists at the next observation
+  rebuilds_seen_ = std::numeric_limits<std::size_t>::max();  // attached to the lists at the next observation
 }
 
 }  // namespace arkdem

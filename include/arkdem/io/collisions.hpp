@@ -58,23 +58,31 @@ class CollisionRecorder {
   void set_chunk(std::size_t chunk) { chunk_ = chunk; }
 
  private:
+  // Cold data of an open collision; the running maxima live in per-candidate arrays (hot, streamed each step).
   struct Slot {
     OpenCollision c;
     std::uint64_t key;
-    std::uint32_t index;   // position in the system's candidate list (pairs or wall pairs)
+    std::uint32_t index;  // position in the system's candidate list (pairs or wall pairs); kNone after a restore
     bool wall;
-    std::uint64_t seen;    // last observation in contact
+    bool used;
   };
-  void remap(const DemSystem& sys);  // after a neighbour rebuild
+  struct Max {
+    double normal, tangential, total;
+  };
+  static constexpr std::uint32_t kNone = 0xffffffffu;
+  void remap(const DemSystem& sys, double t);  // after a neighbour rebuild
   std::int32_t start(const DemSystem& sys, std::uint32_t index, bool wall, double t, bool ignored);
+  void close(std::int32_t slot, const Max& m, double t);
+  CollisionRecord with_maxima(const Slot& s) const;
 
   double from_, to_;
   std::size_t chunk_;
   std::vector<Slot> slots_;
   std::vector<std::int32_t> free_;
   std::vector<std::int32_t> pair_slot_, wall_slot_;  // per candidate, -1 when no open collision
+  std::vector<Max> pair_max_, wall_max_;             // per candidate, meaningful while its slot is open
   std::size_t rebuilds_seen_ = std::numeric_limits<std::size_t>::max();
-  std::uint64_t generation_ = 0, recorded_ = 0;
+  std::uint64_t recorded_ = 0;
   std::vector<CollisionRecord> finished_;
   std::vector<OpenCollision> rewrites_;
 };
