@@ -195,6 +195,7 @@ RunSummary Simulator::run(ResultWriter* writer, const RunOptions& opts) {
   if (due() && !resumed) save();
   if (recorder_ && !resumed) recorder_->observe(sys_, time());  // contacts closed at the start
   const auto start = clock::now();
+  const std::uint64_t n_start = n_;  // a continued run's rate counts its own steps
   auto last_print = start, last_key = start;
   bool printed = false;
   int toggles_seen = opts.pause_toggles ? opts.pause_toggles->load() : 0;
@@ -241,7 +242,7 @@ RunSummary Simulator::run(ResultWriter* writer, const RunOptions& opts) {
       if (opts.progress && now - last_print > std::chrono::milliseconds(500)) {
         last_print = now;
         const double el = std::chrono::duration<double>(now - start).count() - paused_seconds;
-        const double rate = el > 0 ? (n_ - n0_) / el : 0;
+        const double rate = el > 0 ? (n_ - n_start) / el : 0;
         const double eta = rate > 0 ? (n_total_ - n_) / rate : 0;
         std::fprintf(stderr, "\r  t = %.4e / %.4e s  (%5.1f %%)  %.3g steps/s  ETA %s     ", time(), end,
                      100.0 * time() / end, rate, format_duration(eta).c_str());

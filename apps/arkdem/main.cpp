@@ -108,14 +108,16 @@ int execute(arkdem::Simulator& sim, arkdem::ResultWriter& writer, const std::str
                 opts.key_pressed ? "; p pauses" : "");
     std::fflush(stdout);
   }
+  const std::uint64_t steps_before = sim.steps_done();
   const arkdem::RunSummary r = sim.run(&writer, opts);
   keys.reset();
+  const double steps_now = static_cast<double>(r.steps - steps_before);
   const arkdem::Energies e = sys.energies();
   if (!quiet || r.status != "completed") {
     std::printf("status: %s%s%s\n", r.status.c_str(), r.message.empty() ? "" : ": ", r.message.c_str());
     std::printf("steps: %llu  simulated: %.6e s  loop wall time: %.3f s  (%.3g particle-steps/s)\n",
                 static_cast<unsigned long long>(r.steps), r.final_time, r.wall_time,
-                r.wall_time > 0 ? r.steps * double(sys.state().size()) / r.wall_time : 0.0);
+                r.wall_time > 0 ? steps_now * double(sys.state().size()) / r.wall_time : 0.0);
     std::size_t active = 0;
     for (auto a : sys.state().active) active += a;
     std::printf("active particles: %zu of %zu  contacts at end: %zu (%.4f particle contacts per particle)  neighbour"
