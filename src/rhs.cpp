@@ -33,13 +33,17 @@ DemSystem::DemSystem(Scene scene_in) : scene_(std::move(scene_in)), table_(build
     props_.inv_mass[i] = p.fixed ? 0.0 : 1.0 / m;  // a fixed particle never accelerates
     props_.inv_inertia[i] = p.fixed || scene.simulator.lock_rotation ? 0.0 : 1.0 / (0.4 * m * p.radius * p.radius);
     props_.inertia.push_back(0.4 * m * p.radius * p.radius);
-    if (norm2(p.force) > 0) loaded_.push_back(static_cast<std::uint32_t>(i));
+    if (norm2(p.force) > 0) { loaded_.push_back(static_cast<std::uint32_t>(i)); loaded_force_.push_back(p.force); }
+    props_.fixed.push_back(p.fixed ? 1 : 0);
     props_.material[i] = p.material;
     state_.x[i] = p.position;
     state_.v[i] = p.velocity;
     if (rotation_) state_.w[i] = p.angular_velocity;
     rmin = std::min(rmin, p.radius);
   }
+  // The particle list has been moved into state and props: freed before the lists are built (peak memory).
+  scene_.particles.clear();
+  scene_.particles.shrink_to_fit();
   skin_ = scene.simulator.neighbor_skin ? *scene.simulator.neighbor_skin : (n ? 0.5 * rmin : 0.0);
   if (scene.simulator.domain) {
     const Domain& d = *scene.simulator.domain;
@@ -134,7 +138,7 @@ void DemSystem::after_build() {
   const std::size_t np = pairs_.size(), nw = wall_pairs_.size();
   out_.pair_touch.assign(np, 0); out_.wall_touch.assign(nw, 0);
   out_.pair_history.resize(np); out_.wall_history.resize(nw);
-  if (history_) { out_.pair_rate.resize(np); out_.wall_rate.resize(nw); }
+  if (history_ && need_rate_) { out_.pair_rate.resize(np); out_.wall_rate.resize(nw); }
   if (need_contact_forces_) {
     out_.pair_fn.resize(np); out_.pair_ft.resize(np); out_.wall_fn.resize(nw); out_.wall_ft.resize(nw);
   }
@@ -189,7 +193,7 @@ void DemSystem::restore_checkpoint(const SystemCheckpoint& c) {
        "per-particle arrays");
   need(!rotation_ || (c.torque.size() == n && c.damping_torque.size() == n), "torques");
   need(c.pair_history.size() == c.pairs.size() && c.wall_history.size() == c.wall_pairs.size(), "histories");
-  need(!history_ || (c.pair_rate.size() == c.pairs.size() && c.wall_rate.size() == c.wall_pairs.size()), "rates");
+  need(!(history_ && need_rate_) || (c.pair_rate.size() == c.pairs.size() && c.wall_rate.size() == c.wall_pairs.size()), "rates");
   need(c.bond_rate.size() == bond_params_.size(), "bond rates");
   need(c.bond_state.size() == bond_params_.size() && c.bond_status.size() == bond_params_.size() &&
        c.bond_energy.size() == bond_params_.size(), "bonds");
@@ -216,7 +220,7 @@ void DemSystem::restore_checkpoint(const SystemCheckpoint& c) {
   out_.torque = c.torque;
   out_.damping_force = c.damping_force;
   out_.damping_torque = c.damping_torque;
-  if (history_) { out_.pair_rate = c.pair_rate; out_.wall_rate = c.wall_rate; }
+  if (history_ && need_rate_) { out_.pair_rate = c.pair_rate; out_.wall_rate = c.wall_rate; }
   out_.bond_rate = c.bond_rate;
   out_.elastic = c.elastic;
   out_.elastic_bond = c.elastic_bond;
@@ -259,6 +263,7 @@ void DemSystem::sweep(const StateView& s, double h) {
   const bool periodic = box_.any();
   const int fixed_pair = table_.n_materials == 1 ? table_.lookup(0, 0) : -1;  // one material: one parameter set
   const bool want_forces = need_contact_forces_;
+  const bool hist_rate = history_ && need_rate_;  // the history's rate is ARKODE's (y' of the history slots)
   ForceOutput& o = out_;
 #pragma omp parallel if (nb > 1)
   {
@@ -276,7 +281,7 @@ void DemSystem::sweep(const StateView& s, double h) {
         if constexpr (Rot) { o.torque[k] = {}; o.damping_torque[k] = {}; }
       }
       for (auto it = std::lower_bound(loaded_.begin(), loaded_.end(), k0); it != loaded_.end() && *it < k1; ++it)
-        if (act[*it]) o.force[*it] += scene_.particles[*it].force;
+        if (act[*it]) o.force[*it] += loaded_force_[static_cast<std::size_t>(it - loaded_.begin())];
       // (1) Compaction: a branch-free pass over the candidates.
       const std::uint32_t p0 = first_offsets_[k0], p1 = first_offsets_[k1];
       std::uint32_t* ct = bw.contacts.data();
@@ -292,7 +297,7 @@ void DemSystem::sweep(const StateView& s, double h) {
       }
       if (history_)
         for (std::uint32_t p = p0; p < p1; ++p)
-          if (!o.pair_touch[p]) { o.pair_history[p] = {}; o.pair_rate[p] = {}; }
+          if (!o.pair_touch[p]) { o.pair_history[p] = {}; if (hist_rate) o.pair_rate[p] = {}; }
       // (2) The contacts.
       const PairParams& pp0 = table_.params[fixed_pair < 0 ? 0 : fixed_pair];
       for (std::uint32_t c = 0; c < nc; ++c) {
@@ -318,7 +323,7 @@ void DemSystem::sweep(const StateView& s, double h) {
         const PairParams& pp = fixed_pair >= 0 ? pp0 : table_.params[table_.lookup(mat[i], mat[j])];
         const ContactResult r = evaluate_contact<Law, Rot>(pp, g, s.pair_hist[p], h);
         o.pair_history[p] = r.history;
-        if (history_) o.pair_rate[p] = g.v_t;
+        if (hist_rate) o.pair_rate[p] = g.v_t;
         if (want_forces) { o.pair_fn[p] = r.f_normal; o.pair_ft[p] = std::sqrt(norm2(r.force - r.f_normal * g.n)); }
         bw.shortened += r.shortened;
         bw.elastic += r.energy; bw.slip += r.slip_loss; bw.slip_power += r.slip_power;
@@ -337,7 +342,7 @@ void DemSystem::sweep(const StateView& s, double h) {
         const double dist = dot(x[i] - wall.point, wall.normal);
         if (!act[i] || dist >= rad[i]) {
           o.wall_touch[q] = 0;
-          if (history_) { o.wall_history[q] = {}; o.wall_rate[q] = {}; }
+          if (history_) { o.wall_history[q] = {}; if (hist_rate) o.wall_rate[q] = {}; }
           continue;
         }
         o.wall_touch[q] = 1;
@@ -358,7 +363,7 @@ void DemSystem::sweep(const StateView& s, double h) {
         const PairParams& pp = table_.params[table_.lookup(mat[i], wall.material)];
         const ContactResult r = evaluate_contact<Law, Rot>(pp, g, s.wall_hist[q], h);
         o.wall_history[q] = r.history;
-        if (history_) o.wall_rate[q] = g.v_t;
+        if (hist_rate) o.wall_rate[q] = g.v_t;
         if (want_forces) { o.wall_fn[q] = r.f_normal; o.wall_ft[q] = std::sqrt(norm2(r.force - r.f_normal * g.n)); }
         bw.shortened += r.shortened;
         bw.elastic += r.energy; bw.slip += r.slip_loss; bw.slip_power += r.slip_power;
@@ -491,6 +496,11 @@ double DemSystem::engaging_contact_energy(std::uint32_t i, std::uint32_t j) cons
   return MixedNormal::eval(pp, overlap, r_eff).energy;
 }
 
+void DemSystem::request_dissipation_rate() {
+  need_rate_ = true;
+  if (history_) { out_.pair_rate.resize(pairs_.size()); out_.wall_rate.resize(wall_pairs_.size()); }
+}
+
 void DemSystem::request_contact_forces() {
   need_contact_forces_ = true;
   out_.pair_fn.resize(pairs_.size()); out_.pair_ft.resize(pairs_.size());
@@ -560,8 +570,10 @@ Energies DemSystem::energies() const {
   Energies e;
   const Vec3 g = scene_.simulator.external_acceleration;
   e.dissipated = dissipated_;
+  for (std::size_t q = 0; q < loaded_.size(); ++q)
+    e.external_work += dot(loaded_force_[q], unwrapped(loaded_[q]) - x0_[loaded_[q]]);
   for (std::size_t i = 0; i < state_.size(); ++i) {
-    e.external_work += dot(props_.mass[i] * g + scene_.particles[i].force, unwrapped(i) - x0_[i]);
+    e.external_work += dot(props_.mass[i] * g, unwrapped(i) - x0_[i]);
     if (!state_.active[i]) continue;
     e.kinetic_translational += 0.5 * props_.mass[i] * norm2(state_.v[i]);
     if (rotation_) e.kinetic_rotational += 0.5 * props_.inertia[i] * norm2(state_.w[i]);

@@ -51,7 +51,7 @@ struct ForceOutput {
   // per candidate pair / wall pair
   std::vector<std::uint8_t> pair_touch, wall_touch;  // 1 while the contact is closed
   std::vector<Vec3> pair_history, wall_history;      // new tangential histories (0 for open contacts)
-  std::vector<Vec3> pair_rate, wall_rate;            // d(history)/dt = v_t (only with history)
+  std::vector<Vec3> pair_rate, wall_rate;            // d(history)/dt = v_t (only with history, for ARKODE)
   // normal (signed: > 0 pushes apart) and tangential force magnitude of each closed contact; only when requested
   // (collision saving), and only the slots of touching contacts are meaningful
   std::vector<double> pair_fn, pair_ft, wall_fn, wall_ft;
@@ -96,7 +96,10 @@ class DemSystem {
  public:
   explicit DemSystem(Scene scene);  // by value: pass an rvalue to avoid holding the scene twice
 
+  // The scene without its particle list (moved into state() and props(), and freed): materials, interactions,
+  // walls, bonds, settings, source JSON.
   const Scene& scene() const { return scene_; }
+  const Vec3& initial_position(std::size_t i) const { return x0_[i]; }
   const ParticleProps& props() const { return props_; }
   const PairTable& pair_table() const { return table_; }
   State& state() { return state_; }
@@ -140,7 +143,8 @@ class DemSystem {
   bool has_bonds() const { return !bond_params_.empty(); }
   // The RK path books dissipation from ForceOutput::power; velocity Verlet does not need it (its kick books the work
   // of the dissipative forces), so the rate is computed only when an integrator asks for it.
-  void request_dissipation_rate() { need_rate_ = true; }
+  // The same request makes the sweep write the histories' rates (pair_rate, wall_rate), which only RK needs.
+  void request_dissipation_rate();
   // Per-contact normal and tangential forces in ForceOutput (pair_fn, ...), for collision saving.
   void request_contact_forces();
   bool contact_forces_requested() const { return need_contact_forces_; }
@@ -189,6 +193,7 @@ class DemSystem {
   bool need_rate_ = false;
   bool need_contact_forces_ = false;
   std::vector<std::uint32_t> loaded_;  // particles with an applied force, ascending
+  std::vector<Vec3> loaded_force_;     // their forces
   std::vector<BondParams> bond_params_;
   std::vector<BondState> bond_state_;
   std::vector<BondStatus> bond_status_;

@@ -31,7 +31,7 @@ class Assembler {
     scale_.assign(n * per_, 0.0);
     long next = 0;
     for (std::size_t i = 0; i < n; ++i) {
-      if (!sys.state().active[i] || sys.scene().particles[i].fixed) continue;
+      if (!sys.state().active[i] || sys.props().fixed[i]) continue;
       index_[i] = next;
       for (int k = 0; k < 3; ++k) scale_[next * per_ + k] = 1 / std::sqrt(sys.props().mass[i]);
       if (rot_)

@@ -219,7 +219,7 @@ TEST_P(Periodic, ElasticLatticeConservesMomentumAndEnergy) {
   // Every particle crossed the box (drift 2 m/s x 0.01 s = 20 mm = 1.78 L along x) and is still active.
   for (std::size_t i = 0; i < sm.system().state().size(); ++i) {
     EXPECT_TRUE(sm.system().state().active[i]);
-    EXPECT_GT(sm.system().unwrapped(i).x - sm.system().scene().particles[i].position.x, 1.5 * L);
+    EXPECT_GT(sm.system().unwrapped(i).x - sm.system().initial_position(i).x, 1.5 * L);
   }
   EXPECT_GT(sm.system().rebuilds(), 10u);
 }
