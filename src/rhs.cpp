@@ -32,7 +32,6 @@ DemSystem::DemSystem(Scene scene_in) : scene_(std::move(scene_in)), table_(build
     props_.mass[i] = m;
     props_.inv_mass[i] = p.fixed ? 0.0 : 1.0 / m;  // a fixed particle never accelerates
     props_.inv_inertia[i] = p.fixed || scene.simulator.lock_rotation ? 0.0 : 1.0 / (0.4 * m * p.radius * p.radius);
-    props_.inertia.push_back(0.4 * m * p.radius * p.radius);
     if (norm2(p.force) > 0) { loaded_.push_back(static_cast<std::uint32_t>(i)); loaded_force_.push_back(p.force); }
     props_.fixed.push_back(p.fixed ? 1 : 0);
     props_.material[i] = p.material;
@@ -51,7 +50,7 @@ DemSystem::DemSystem(Scene scene_in) : scene_(std::move(scene_in)), table_(build
     box_.lo = d.min;
     box_.length = d.max - d.min;
   }
-  shift_.assign(n, Vec3{});
+  if (box_.any()) shift_.assign(n, Vec3{});  // only periodic axes wrap
   x0_ = state_.x;
   out_.force.assign(n, Vec3{});
   if (rotation_) out_.torque.assign(n, Vec3{});
@@ -72,7 +71,7 @@ DemSystem::DemSystem(Scene scene_in) : scene_(std::move(scene_in)), table_(build
     bp.k_tw = g * bp.polar / bp.length0;
     bp.k_b = m.youngs_modulus * bp.inertia / bp.length0;
     const double mi = props_.mass[b.i], mj = props_.mass[b.j];
-    const double ii = props_.inertia[b.i], ij = props_.inertia[b.j];
+    const double ii = props_.inertia(b.i), ij = props_.inertia(b.j);
     const double m_eff = mi * mj / (mi + mj), i_eff = ii * ij / (ii + ij);
     const double z2 = 2 * b.damping_ratio;
     bp.c_n = z2 * std::sqrt(m_eff * bp.k_n);
@@ -115,10 +114,11 @@ void DemSystem::update_neighbors(bool force_rebuild) {
   x_at_build_ = state_.x;
   // Particle pairs: history follows the pair across the rebuild.
   build_pairs_cell_grid(state_.x, props_.radius, state_.active, skin_, scratch_, box_);
-  if (history_) { transfer_history(pairs_, pair_hist_, scratch_, scratch_hist_); std::swap(pair_hist_, scratch_hist_); }
+  // The output's history buffer (rewritten by every evaluation) serves as the new list's committed history.
+  if (history_) { transfer_history(pairs_, pair_hist_, scratch_, out_.pair_history); std::swap(pair_hist_, out_.pair_history); }
   std::swap(pairs_, scratch_);
   build_wall_pairs(state_.x, props_.radius, state_.active, scene_.walls, skin_, scratch_);
-  if (history_) { transfer_history(wall_pairs_, wall_hist_, scratch_, scratch_hist_); std::swap(wall_hist_, scratch_hist_); }
+  if (history_) { transfer_history(wall_pairs_, wall_hist_, scratch_, out_.wall_history); std::swap(wall_hist_, out_.wall_history); }
   std::swap(wall_pairs_, scratch_);
   if (!history_) { pair_hist_.assign(pairs_.size(), Vec3{}); wall_hist_.assign(wall_pairs_.size(), Vec3{}); }
 
@@ -153,35 +153,6 @@ void DemSystem::after_build() {
   }
 }
 
-SystemCheckpoint DemSystem::save_checkpoint() const {
-  SystemCheckpoint c;
-  c.state = state_;
-  c.shift = shift_;
-  c.x_at_build = x_at_build_;
-  c.pairs = pairs_;
-  c.wall_pairs = wall_pairs_;
-  c.pair_history = pair_hist_;
-  c.wall_history = wall_hist_;
-  c.bond_state = bond_state_;
-  for (BondStatus b : bond_status_) c.bond_status.push_back(static_cast<std::uint8_t>(b));
-  for (const BondResult& r : bond_results_) c.bond_energy.push_back(r.energy);
-  c.force = out_.force;
-  c.torque = out_.torque;
-  c.damping_force = out_.damping_force;
-  c.damping_torque = out_.damping_torque;
-  c.pair_rate = out_.pair_rate;
-  c.wall_rate = out_.wall_rate;
-  c.bond_rate = out_.bond_rate;
-  c.elastic = out_.elastic;
-  c.elastic_bond = out_.elastic_bond;
-  c.dissipated = dissipated_;
-  c.removed = removed_;
-  c.released = released_;
-  c.initial_energy = initial_energy_;
-  c.rebuilds = rebuilds_;
-  return c;
-}
-
 void DemSystem::restore_checkpoint(const SystemCheckpoint& c) {
   const std::size_t n = state_.size();
   auto need = [](bool ok, const char* what) {
@@ -189,7 +160,7 @@ void DemSystem::restore_checkpoint(const SystemCheckpoint& c) {
   };
   need(c.state.size() == n && c.state.v.size() == n && c.state.active.size() == n, "particle count");
   need(c.state.has_rotation() == rotation_, "rotation");
-  need(c.shift.size() == n && c.x_at_build.size() == n && c.force.size() == n && c.damping_force.size() == n,
+  need(c.shift.size() == (box_.any() ? n : 0) && c.x_at_build.size() == n && c.force.size() == n && c.damping_force.size() == n,
        "per-particle arrays");
   need(!rotation_ || (c.torque.size() == n && c.damping_torque.size() == n), "torques");
   need(c.pair_history.size() == c.pairs.size() && c.wall_history.size() == c.wall_pairs.size(), "histories");
@@ -258,7 +229,7 @@ void DemSystem::sweep(const StateView& s, double h) {
   const double* rad = props_.radius.data(); const double* mass = props_.mass.data();
   const int* mat = props_.material.data();
   const std::uint32_t* first = pairs_.first.data(); const std::uint32_t* second = pairs_.second.data();
-  const std::uint8_t* bonded = pair_bonded_.data();
+  const std::uint8_t* bonded = has_bonds() ? pair_bonded_.data() : nullptr;
   const Vec3 gravity = scene_.simulator.external_acceleration;
   const bool periodic = box_.any();
   const int fixed_pair = table_.n_materials == 1 ? table_.lookup(0, 0) : -1;  // one material: one parameter set
@@ -290,7 +261,7 @@ void DemSystem::sweep(const StateView& s, double h) {
         const std::uint32_t i = first[p], j = second[p];
         const Vec3 d = periodic ? box_.min_image(x[i] - x[j]) : x[i] - x[j];
         const double rsum = rad[i] + rad[j];
-        const bool t = (act[i] & act[j] & !bonded[p]) && norm2(d) < rsum * rsum;
+        const bool t = (act[i] & act[j] & (bonded ? !bonded[p] : true)) && norm2(d) < rsum * rsum;
         o.pair_touch[p] = t;
         ct[nc] = p;
         nc += t;
@@ -508,8 +479,8 @@ void DemSystem::request_contact_forces() {
 }
 
 void DemSystem::mark_bonded_pairs() {
+  if (!has_bonds()) { pair_bonded_.clear(); return; }  // the sweep does not read it then
   pair_bonded_.assign(pairs_.size(), 0);
-  if (!has_bonds()) return;
   bonded_keys_.clear();
   for (std::size_t b = 0; b < bond_params_.size(); ++b)
     if (bond_status_[b] == BondStatus::Intact)
@@ -559,7 +530,7 @@ std::size_t DemSystem::apply_domain() {
           removed_ += bond_results_[b].energy;  // its stored energy leaves with the particle
         }
       double ke = 0.5 * props_.mass[i] * norm2(state_.v[i]);
-      if (rotation_) ke += 0.5 * props_.inertia[i] * norm2(state_.w[i]);
+      if (rotation_) ke += 0.5 * props_.inertia(i) * norm2(state_.w[i]);
       removed_ += ke;
     }
   }
@@ -576,7 +547,7 @@ Energies DemSystem::energies() const {
     e.external_work += dot(props_.mass[i] * g, unwrapped(i) - x0_[i]);
     if (!state_.active[i]) continue;
     e.kinetic_translational += 0.5 * props_.mass[i] * norm2(state_.v[i]);
-    if (rotation_) e.kinetic_rotational += 0.5 * props_.inertia[i] * norm2(state_.w[i]);
+    if (rotation_) e.kinetic_rotational += 0.5 * props_.inertia(i) * norm2(state_.w[i]);
   }
   e.elastic = out_.elastic;
   e.elastic_bond = out_.elastic_bond;

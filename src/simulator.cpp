@@ -61,7 +61,6 @@ double Simulator::time() const {
 
 RunCheckpoint Simulator::checkpoint(std::uint64_t collision_rows) const {
   RunCheckpoint c;
-  c.system = sys_.save_checkpoint();
   c.steps = n_;
   c.time = time();
   c.step = dt_;
@@ -83,7 +82,7 @@ void Simulator::write_snapshot(const std::string& path, const std::string& statu
   r.rhs_evaluations = integrator_->force_evaluations();
   RunCheckpoint c = checkpoint(0);
   c.open_collisions.clear();  // a snapshot has no /collisions of its own
-  w.finish(r, &c);
+  w.finish(r, &c, &sys_);
 }
 
 // Finished collision records go to the file in chunks (all of them at the end); records that already have a row
@@ -262,7 +261,7 @@ RunSummary Simulator::run(ResultWriter* writer, const RunOptions& opts) {
     if (r.status == "unstable") writer->finish(r);
     else {
       const RunCheckpoint c = checkpoint(writer->collision_rows());
-      writer->finish(r, &c);
+      writer->finish(r, &c, &sys_);
     }
   }
   return r;

@@ -13,6 +13,7 @@
 
 namespace arkdem {
 
+// Read back from a result file (DemSystem::write_checkpoint names the fields for writing).
 struct SystemCheckpoint {
   State state;
   std::vector<Vec3> shift, x_at_build;  // periodic wraps so far; positions at the last neighbour build
@@ -30,7 +31,7 @@ struct SystemCheckpoint {
 };
 
 struct RunCheckpoint {
-  SystemCheckpoint system;
+  SystemCheckpoint system;  // filled when read; written straight from the system (ResultWriter::finish)
   std::uint64_t steps = 0;  // simulator steps done
   double time = 0;          // simulated time reached
   double step = 0;          // simulation step

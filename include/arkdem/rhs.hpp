@@ -112,7 +112,7 @@ class DemSystem {
   const PairList& pairs() const { return pairs_; }
   const PeriodicBox& box() const { return box_; }
   // Position with the periodic wraps undone (continuous trajectory), for the work of the field and for analysis.
-  Vec3 unwrapped(std::size_t i) const { return state_.x[i] - shift_[i]; }
+  Vec3 unwrapped(std::size_t i) const { return shift_.empty() ? state_.x[i] : state_.x[i] - shift_[i]; }
   const PairList& wall_pairs() const { return wall_pairs_; }
 
   // Rebuilds the candidate lists if any particle may have moved more than skin/2 since the last build. Positions
@@ -151,9 +151,12 @@ class DemSystem {
   // Deactivates particles whose centre left the simulation domain; returns how many did.
   std::size_t apply_domain();
 
-  // The dynamic state for a checkpoint, and restoring it into a system built from the same scene (afterwards the
-  // system is exactly where the saved one was: lists, histories, bond states, last forces, energy account).
-  SystemCheckpoint save_checkpoint() const;
+  // The dynamic state for a checkpoint, handed to `out` without copying (a 1e6-particle system holds hundreds of
+  // MB): out(name, const std::vector<T>&) for every array, out(name, double) and out(name, std::uint64_t) for
+  // numbers; the names are SystemCheckpoint's (io/result_writer.cpp reads them back into one).
+  template <class Out> void write_checkpoint(Out& out) const;
+  // Restores a checkpoint into a system built from the same scene: afterwards the system is exactly where the saved
+  // one was (lists, histories, bond states, last forces, energy account).
   void restore_checkpoint(const SystemCheckpoint& c);
 
   Energies energies() const;
@@ -175,7 +178,7 @@ class DemSystem {
   State state_;
   std::vector<Vec3> x0_;           // initial positions (external work)
   PeriodicBox box_;                // periodic axes of the domain (none without a domain)
-  std::vector<Vec3> shift_;        // total shift added by wraps, per particle
+  std::vector<Vec3> shift_;        // total shift added by wraps, per particle (empty without periodic axes)
   double dissipated_ = 0;
   double removed_ = 0;
   double initial_energy_ = 0;
@@ -201,7 +204,29 @@ class DemSystem {
   std::vector<std::uint8_t> pair_bonded_;   // per candidate pair
   std::vector<BondResult> bond_results_;    // scratch: per-bond results before their ordered application
   PairList scratch_;
-  std::vector<Vec3> scratch_hist_;
 };
+
+template <class Out>
+void DemSystem::write_checkpoint(Out& out) const {
+  out("x", state_.x); out("v", state_.v); out("w", state_.w); out("active", state_.active);
+  out("shift", shift_); out("x_at_build", x_at_build_);
+  out("pairs_first", pairs_.first); out("pairs_second", pairs_.second);
+  out("wall_pairs_particle", wall_pairs_.first); out("wall_pairs_wall", wall_pairs_.second);
+  out("pair_history", pair_hist_); out("wall_history", wall_hist_);
+  out("pair_rate", out_.pair_rate); out("wall_rate", out_.wall_rate);
+  out("bond_state", bond_state_); out("bond_rate", out_.bond_rate);
+  std::vector<std::uint8_t> status;  // per bond: small
+  for (BondStatus b : bond_status_) status.push_back(static_cast<std::uint8_t>(b));
+  out("bond_status", status);
+  std::vector<double> energy;
+  for (const BondResult& r : bond_results_) energy.push_back(r.energy);
+  out("bond_energy", energy);
+  out("force", out_.force); out("torque", out_.torque);
+  out("damping_force", out_.damping_force); out("damping_torque", out_.damping_torque);
+  out("elastic", out_.elastic); out("elastic_bond", out_.elastic_bond);
+  out("dissipated", dissipated_); out("removed", removed_); out("released", released_);
+  out("initial_energy", initial_energy_);
+  out("rebuilds", static_cast<std::uint64_t>(rebuilds_));
+}
 
 }  // namespace arkdem

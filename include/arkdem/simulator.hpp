@@ -56,7 +56,8 @@ class Simulator {
   std::optional<Instability> check_energy() const;
 
   RunSummary run(ResultWriter* writer, const RunOptions& opts = {});
-  // The checkpoint of the current state (written by run() into the result file unless the run became unstable).
+  // The run's part of a checkpoint of the current state (step count, time, integrator state, open collisions; the
+  // system's arrays are written straight from system()); run() writes it unless the run became unstable.
   RunCheckpoint checkpoint(std::uint64_t collision_rows) const;
   // Writes a one-time-point result file of the current state (with its checkpoint and XDMF sidecar).
   void write_snapshot(const std::string& path, const std::string& status) const;

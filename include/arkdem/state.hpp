@@ -10,10 +10,11 @@ namespace arkdem {
 
 struct ParticleProps {
   std::vector<double> radius, mass, inv_mass, inv_inertia;  // inertia of a solid sphere 2/5 m R^2
-  std::vector<double> inertia;                             // 2/5 m R^2 (inverses are 0 for fixed particles)
+  // inverses are 0 for fixed particles (and inv_inertia with locked rotation)
   std::vector<int> material;
   std::vector<std::uint8_t> fixed;  // 1 for a clamped particle (never moves)
   std::size_t size() const { return radius.size(); }
+  double inertia(std::size_t i) const { return 0.4 * mass[i] * radius[i] * radius[i]; }  // solid sphere, 2/5 m R^2
 };
 
 struct State {

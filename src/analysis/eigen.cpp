@@ -35,7 +35,7 @@ class Assembler {
       index_[i] = next;
       for (int k = 0; k < 3; ++k) scale_[next * per_ + k] = 1 / std::sqrt(sys.props().mass[i]);
       if (rot_)
-        for (int k = 3; k < 6; ++k) scale_[next * per_ + k] = 1 / std::sqrt(sys.props().inertia[i]);
+        for (int k = 3; k < 6; ++k) scale_[next * per_ + k] = 1 / std::sqrt(sys.props().inertia(i));
       ++next;
     }
     dofs_ = static_cast<std::size_t>(next) * per_;

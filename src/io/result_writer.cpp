@@ -470,44 +470,30 @@ void ResultWriter::rewrite_collision(std::int64_t row, const CollisionRecord& r)
 }
 
 namespace {
-void write_checkpoint(hid_t file, const RunCheckpoint& cp) {
+// The system's arrays and numbers, as DemSystem::write_checkpoint hands them over.
+struct CheckpointOut {
+  hid_t g;
+  void operator()(const char* name, const std::vector<Vec3>& v) { write_vec(g, name, H5T_IEEE_F64LE, H5T_NATIVE_DOUBLE, v, 3); }
+  void operator()(const char* name, const std::vector<BondState>& v) { write_vec(g, name, H5T_IEEE_F64LE, H5T_NATIVE_DOUBLE, v, 7); }
+  void operator()(const char* name, const std::vector<double>& v) { write_vec(g, name, H5T_IEEE_F64LE, H5T_NATIVE_DOUBLE, v); }
+  void operator()(const char* name, const std::vector<std::uint8_t>& v) { write_vec(g, name, H5T_STD_U8LE, H5T_NATIVE_UINT8, v); }
+  void operator()(const char* name, const std::vector<std::uint32_t>& v) { write_vec(g, name, H5T_STD_U32LE, H5T_NATIVE_UINT32, v); }
+  void operator()(const char* name, double x) { write_scalar_attr<double>(g, name, H5T_NATIVE_DOUBLE, x); }
+  void operator()(const char* name, std::uint64_t x) {
+    write_scalar_attr<unsigned long long>(g, name, H5T_NATIVE_ULLONG, static_cast<unsigned long long>(x));
+  }
+};
+
+void write_checkpoint(hid_t file, const RunCheckpoint& cp, const DemSystem& sys) {
   const hid_t g = check_id(H5Gcreate2(file, "checkpoint", H5P_DEFAULT, H5P_DEFAULT, H5P_DEFAULT), "checkpoint");
-  const SystemCheckpoint& c = cp.system;
   const hid_t F = H5T_IEEE_F64LE, D = H5T_NATIVE_DOUBLE;
   write_scalar_attr<unsigned long long>(g, "steps", H5T_NATIVE_ULLONG, cp.steps);
   write_scalar_attr<double>(g, "time", D, cp.time);
   write_scalar_attr<double>(g, "simulation_step", D, cp.step);
   write_string_attr(g, "integrator", cp.integrator);
-  write_scalar_attr<double>(g, "dissipated", D, c.dissipated);
-  write_scalar_attr<double>(g, "removed", D, c.removed);
-  write_scalar_attr<double>(g, "released", D, c.released);
-  write_scalar_attr<double>(g, "initial_energy", D, c.initial_energy);
-  write_scalar_attr<double>(g, "elastic", D, c.elastic);
-  write_scalar_attr<double>(g, "elastic_bond", D, c.elastic_bond);
-  write_scalar_attr<unsigned long long>(g, "rebuilds", H5T_NATIVE_ULLONG, c.rebuilds);
   write_scalar_attr<unsigned long long>(g, "collision_rows", H5T_NATIVE_ULLONG, cp.collision_rows);
-  write_vec(g, "x", F, D, c.state.x, 3);
-  write_vec(g, "v", F, D, c.state.v, 3);
-  write_vec(g, "w", F, D, c.state.w, 3);
-  write_vec(g, "active", H5T_STD_U8LE, H5T_NATIVE_UINT8, c.state.active);
-  write_vec(g, "shift", F, D, c.shift, 3);
-  write_vec(g, "x_at_build", F, D, c.x_at_build, 3);
-  write_vec(g, "pairs_first", H5T_STD_U32LE, H5T_NATIVE_UINT32, c.pairs.first);
-  write_vec(g, "pairs_second", H5T_STD_U32LE, H5T_NATIVE_UINT32, c.pairs.second);
-  write_vec(g, "wall_pairs_particle", H5T_STD_U32LE, H5T_NATIVE_UINT32, c.wall_pairs.first);
-  write_vec(g, "wall_pairs_wall", H5T_STD_U32LE, H5T_NATIVE_UINT32, c.wall_pairs.second);
-  write_vec(g, "pair_history", F, D, c.pair_history, 3);
-  write_vec(g, "wall_history", F, D, c.wall_history, 3);
-  write_vec(g, "pair_rate", F, D, c.pair_rate, 3);
-  write_vec(g, "wall_rate", F, D, c.wall_rate, 3);
-  write_vec(g, "bond_state", F, D, c.bond_state, 7);
-  write_vec(g, "bond_rate", F, D, c.bond_rate, 7);
-  write_vec(g, "bond_status", H5T_STD_U8LE, H5T_NATIVE_UINT8, c.bond_status);
-  write_vec(g, "bond_energy", F, D, c.bond_energy);
-  write_vec(g, "force", F, D, c.force, 3);
-  write_vec(g, "torque", F, D, c.torque, 3);
-  write_vec(g, "damping_force", F, D, c.damping_force, 3);
-  write_vec(g, "damping_torque", F, D, c.damping_torque, 3);
+  CheckpointOut out{g};
+  sys.write_checkpoint(out);
   write_vec(g, "integrator_state", F, D, cp.integrator_state);
   std::vector<std::int64_t> rows, a, b;
   std::vector<double> data;
@@ -532,7 +518,7 @@ std::string xdmf_name(const std::string& path) {
 
 std::string ResultWriter::xdmf_path() const { return xdmf_name(path_); }
 
-void ResultWriter::finish(const RunSummary& r, const RunCheckpoint* checkpoint) {
+void ResultWriter::finish(const RunSummary& r, const RunCheckpoint* checkpoint, const DemSystem* sys) {
   Impl& m = *impl_;
   const hid_t g = check_id(H5Gcreate2(m.file, "run", H5P_DEFAULT, H5P_DEFAULT, H5P_DEFAULT), "run");
   write_string_dataset(g, "status", r.status);
@@ -544,7 +530,10 @@ void ResultWriter::finish(const RunSummary& r, const RunCheckpoint* checkpoint) 
   write_scalar_dataset<long long>(g, "rhs_evaluations", H5T_NATIVE_LLONG, static_cast<long long>(r.rhs_evaluations));
   write_scalar_dataset<long long>(g, "rejected_steps", H5T_NATIVE_LLONG, static_cast<long long>(r.rejected_steps));
   H5Gclose(g);
-  if (checkpoint) write_checkpoint(m.file, *checkpoint);
+  if (checkpoint) {
+    if (!sys) throw std::logic_error("ResultWriter::finish: a checkpoint needs its system");
+    write_checkpoint(m.file, *checkpoint, *sys);
+  }
   m.close();
   std::error_code ec;
   std::filesystem::rename(partial_, path_, ec);

@@ -135,9 +135,11 @@ void build_pairs_cell_grid(const std::vector<Vec3>& x, const std::vector<double>
   for (const auto& p : parts) total += p.size();
   out.first.reserve(total);
   out.second.reserve(total);
-  for (const auto& p : parts) {
+  for (auto& p : parts) {  // each part freed once copied (peak memory at rebuilds)
     out.first.insert(out.first.end(), p.first.begin(), p.first.end());
     out.second.insert(out.second.end(), p.second.begin(), p.second.end());
+    std::vector<std::uint32_t>().swap(p.first);
+    std::vector<std::uint32_t>().swap(p.second);
   }
 }
 

@@ -245,7 +245,7 @@ TEST(Bonds, UndampedAgglomerateConservesEnergyAndMomentum) {
     // Angular momentum about the origin, sum of m x × v + I w: conserved only if the lever torques are right.
     Vec3 l{}, l0{};
     for (std::size_t i = 0; i < sys.state().size(); ++i)
-      l += sys.props().mass[i] * cross(sys.state().x[i], sys.state().v[i]) + sys.props().inertia[i] * sys.state().w[i];
+      l += sys.props().mass[i] * cross(sys.state().x[i], sys.state().v[i]) + sys.props().inertia(i) * sys.state().w[i];
     for (const Particle& q : scene.particles) l0 += kMass * cross(q.position, q.velocity);
     EXPECT_LT(norm(l - l0), 1e-9 * norm(l0)) << "angular momentum";
   }

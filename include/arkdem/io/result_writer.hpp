@@ -53,8 +53,9 @@ class ResultWriter {
   void append_collisions(const std::vector<CollisionRecord>& records);
   void rewrite_collision(std::int64_t row, const CollisionRecord& record);
   std::uint64_t collision_rows() const { return collision_rows_; }
-  // Writes /run (and /checkpoint if given), closes the file, moves it to its final name and writes the sidecar.
-  void finish(const RunSummary& summary, const RunCheckpoint* checkpoint = nullptr);
+  // Writes /run (and /checkpoint if given: the run's part from `checkpoint`, its `system` part straight from
+  // `sys`), closes the file, moves it to its final name and writes the sidecar.
+  void finish(const RunSummary& summary, const RunCheckpoint* checkpoint = nullptr, const DemSystem* sys = nullptr);
   std::size_t saved() const { return saved_; }
   const std::string& path() const { return path_; }
   std::string xdmf_path() const;
