@@ -4,6 +4,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <limits>
 #include <numbers>
 
 #include <omp.h>
@@ -100,13 +101,19 @@ DemSystem::DemSystem(Scene scene_in) : scene_(std::move(scene_in)), table_(build
 
 void DemSystem::update_neighbors(bool force_rebuild) {
   const std::size_t n = state_.size();
+  double max_d2 = std::numeric_limits<double>::infinity();
   if (!force_rebuild) {
-    double max_d2 = 0;
+    max_d2 = 0;
 #pragma omp parallel for reduction(max : max_d2) schedule(static) if (n >= kParallelMin)
     for (std::size_t i = 0; i < n; ++i)
       if (state_.active[i]) max_d2 = std::max(max_d2, norm2(state_.x[i] - x_at_build_[i]));
-    if (4.0 * max_d2 <= skin_ * skin_) return;
   }
+  update_neighbors_with(max_d2);
+}
+
+void DemSystem::update_neighbors_with(double max_d2) {
+  const std::size_t n = state_.size();
+  if (4.0 * max_d2 <= skin_ * skin_) return;
   ++rebuilds_;
   if (box_.any())
     for (std::size_t i = 0; i < n; ++i)
@@ -376,6 +383,7 @@ void DemSystem::sweep(const StateView& s, double h) {
       }
       bw.power = rate ? pw : 0.0;
       bw.nonfinite = bad;
+      bw.after = after_ ? (*after_)(k0, k1) : 0.0;
     }
   }
   // Totals in block order.
@@ -397,6 +405,16 @@ StateView DemSystem::view() const {
 }
 
 void DemSystem::compute_forces(double h) { compute_forces(view(), h); }
+
+double DemSystem::compute_forces(double h, const BlockPass& after) {
+  if (has_bonds()) throw std::logic_error("compute_forces(h, after): not with bonds (their forces come after the sweep)");
+  struct Reset { const BlockPass*& p; ~Reset() { p = nullptr; } } reset{after_};
+  after_ = &after;
+  compute_forces(view(), h);
+  double total = 0;
+  for (std::size_t b = 0, nb = (state_.size() + kBlock - 1) / kBlock; b < nb; ++b) total += blocks_[b].after;
+  return total;
+}
 
 void DemSystem::compute_forces(const StateView& s, double h) {
   if (mixed_models_) {

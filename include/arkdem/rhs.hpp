@@ -3,6 +3,7 @@
 // Integrators are thin drivers over it: they move x, v, w and call compute_forces() / commit_history().
 #pragma once
 #include <cstdint>
+#include <functional>
 #include <string>
 #include <vector>
 
@@ -87,6 +88,7 @@ struct BlockWork {
   std::vector<std::uint32_t> push_to;   // particle each queued push goes to
   std::vector<Push> push;
   double elastic = 0, slip = 0, slip_power = 0, power = 0;
+  double after = 0;  // the result of compute_forces' per-block pass
   double overlap_ratio = 0;
   std::int64_t overlap_particle = -1, nonfinite = -1;
   std::size_t touching = 0, touching_pairs = 0, shortened = 0;
@@ -118,11 +120,21 @@ class DemSystem {
   // Rebuilds the candidate lists if any particle may have moved more than skin/2 since the last build. Positions
   // are wrapped into the periodic box at a rebuild (between rebuilds they move continuously).
   void update_neighbors(bool force_rebuild = false);
+  // The same decision from a largest squared displacement since the last build that the caller computed (velocity
+  // Verlet measures it while it drifts, saving a pass over the positions).
+  void update_neighbors_with(double max_displacement2);
+  const std::vector<Vec3>& positions_at_build() const { return x_at_build_; }
   // Forces and torques at the current state; `h` is the time over which the tangential history is advanced
   // with the current relative velocity (the step for velocity Verlet; 0 for an RK stage).
   void compute_forces(double h);
   // The same evaluation on another state (an RK stage); active flags and lists are the system's.
   void compute_forces(const StateView& s, double h);
+  // Forces of the current state, then `after(k0, k1)` on each block of kBlock particles as soon as its forces are
+  // final, inside the same parallel pass (velocity Verlet's closing half kick streams the block while it is in
+  // cache); returns the sum of after's results, block by block in order. Not with bonds (their forces come after
+  // the sweep).
+  using BlockPass = std::function<double(std::size_t, std::size_t)>;
+  double compute_forces(double h, const BlockPass& after);
   StateView view() const;
   // Committed tangential histories (aligned with pairs() and wall_pairs()).
   std::vector<Vec3>& pair_history() { return pair_hist_; }
@@ -195,6 +207,7 @@ class DemSystem {
   double released_ = 0;                // elastic energy of bonds when they broke
   bool need_rate_ = false;
   bool need_contact_forces_ = false;
+  const BlockPass* after_ = nullptr;  // during compute_forces(h, after) only
   std::vector<std::uint32_t> loaded_;  // particles with an applied force, ascending
   std::vector<Vec3> loaded_force_;     // their forces
   std::vector<BondParams> bond_params_;

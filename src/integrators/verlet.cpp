@@ -1,7 +1,7 @@
 #include "arkdem/integrators/verlet.hpp"
 
+#include <algorithm>
 #include <stdexcept>
-
 
 #include "arkdem/parallel.hpp"
 #include "arkdem/rhs.hpp"
@@ -9,16 +9,19 @@
 namespace arkdem {
 
 namespace {
-// v += c F/m and w += c M/I for active particles, then optionally drift x += dt v. The work of the dissipative
-// forces over the kick, c F_d . (v_old + v_new) / 2, is exactly the kinetic energy they removed; it is booked
-// as dissipated energy, so the energy balance of a run closes up to the integrator's own error.
-void kick(DemSystem& sys, double c, double drift) {
+// v += c F/m and w += c M/I for the active particles of [k0, k1), then optionally drift x += drift v. Returns the
+// work of the dissipative forces over the kick, c F_d . (v_old + v_new) / 2 without the factor c / 2: exactly the
+// kinetic energy they removed, booked as dissipated energy so that the energy balance of a run closes up to the
+// integrator's own error. `max_d2` gets the largest squared displacement since the last neighbour build.
+double kick_range(DemSystem& sys, double c, double drift, std::size_t k0, std::size_t k1, double* max_d2 = nullptr) {
   State& s = sys.state();
   const ParticleProps& p = sys.props();
   const ForceOutput& f = sys.forces();
   const bool rot = s.has_rotation();
-  const double work = chunked_sum(s.size(), [&](std::size_t i) {
-    if (!s.active[i]) return 0.0;
+  const Vec3* x_build = sys.positions_at_build().data();
+  double work = 0, d2 = 0;
+  for (std::size_t i = k0; i < k1; ++i) {
+    if (!s.active[i]) continue;
     const Vec3 v_old = s.v[i];
     s.v[i] += (c * p.inv_mass[i]) * f.force[i];
     double wk = dot(f.damping_force[i], v_old + s.v[i]);
@@ -27,15 +30,49 @@ void kick(DemSystem& sys, double c, double drift) {
       s.w[i] += (c * p.inv_inertia[i]) * f.torque[i];
       wk += dot(f.damping_torque[i], w_old + s.w[i]);
     }
-    if (drift != 0) s.x[i] += drift * s.v[i];
-    return wk;
-  });
-  sys.dissipated() -= 0.5 * c * work;
+    if (drift != 0) {
+      s.x[i] += drift * s.v[i];
+      if (max_d2) d2 = std::max(d2, norm2(s.x[i] - x_build[i]));
+    }
+    work += wk;
+  }
+  if (max_d2) *max_d2 = d2;
+  return work;
 }
+
+// The opening half kick and the drift, in fixed chunks (thread-count-independent sums); returns the largest squared
+// displacement since the last neighbour build, measured on the way.
+double drift_kick(DemSystem& sys, double c, double drift) {
+  const std::size_t n = sys.state().size();
+  const std::size_t nc = (n + kSumChunk - 1) / kSumChunk;
+  thread_local std::vector<double> work_buf, d2_buf;  // the calling thread's; the loop uses plain pointers
+  work_buf.assign(nc, 0.0);
+  d2_buf.assign(nc, 0.0);
+  double* work = work_buf.data();
+  double* d2 = d2_buf.data();
+#pragma omp parallel for schedule(static) if (n >= kParallelMin)
+  for (std::size_t k = 0; k < nc; ++k)
+    work[k] = kick_range(sys, c, drift, k * kSumChunk, std::min(n, (k + 1) * kSumChunk), &d2[k]);
+  double total = 0, max_d2 = 0;
+  for (std::size_t k = 0; k < nc; ++k) { total += work[k]; max_d2 = std::max(max_d2, d2[k]); }
+  sys.dissipated() -= 0.5 * c * total;
+  return max_d2;
+}
+
 // Positions changed: domain, neighbour lists, then forces with the history advanced over dt; slip losses booked.
-void new_forces(DemSystem& sys, double dt) {
+// With `closing_kick` > 0 (velocity Verlet without bonds) the closing half kick runs inside the force sweep.
+void new_forces(DemSystem& sys, double dt, double max_d2, double closing_kick) {
   sys.apply_domain();
-  sys.update_neighbors();
+  sys.update_neighbors_with(max_d2);
+  if (closing_kick > 0) {
+    const double work = sys.compute_forces(dt, [&sys, closing_kick](std::size_t k0, std::size_t k1) {
+      return kick_range(sys, closing_kick, 0.0, k0, k1);
+    });
+    sys.dissipated() += sys.forces().slip;
+    sys.commit_history();
+    sys.dissipated() -= 0.5 * closing_kick * work;
+    return;
+  }
   sys.compute_forces(dt);
   sys.dissipated() += sys.forces().slip;
   // A bond that broke at this commit acts no more: the forces of the committed state are recomputed without it
@@ -45,10 +82,14 @@ void new_forces(DemSystem& sys, double dt) {
 }  // namespace
 
 void VelocityVerlet::step(DemSystem& sys, double dt) {
-  kick(sys, 0.5 * dt, dt);
-  new_forces(sys, dt);
+  const double max_d2 = drift_kick(sys, 0.5 * dt, dt);
   ++evaluations_;
-  kick(sys, 0.5 * dt, 0.0);
+  if (!sys.has_bonds()) {  // the closing kick fused into the sweep
+    new_forces(sys, dt, max_d2, 0.5 * dt);
+    return;
+  }
+  new_forces(sys, dt, max_d2, 0.0);
+  drift_kick(sys, 0.5 * dt, 0.0);
 }
 
 void VelocityVerlet::restore_state(DemSystem&, const std::vector<double>& s) {
@@ -63,9 +104,9 @@ void Leapfrog::restore_state(DemSystem&, const std::vector<double>& s) {
 }
 
 void Leapfrog::step(DemSystem& sys, double dt) {
-  kick(sys, started_ ? dt : 0.5 * dt, dt);
+  const double max_d2 = drift_kick(sys, started_ ? dt : 0.5 * dt, dt);
   started_ = true;
-  new_forces(sys, dt);
+  new_forces(sys, dt, max_d2, 0.0);
   ++evaluations_;
 }
 
