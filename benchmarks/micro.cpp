@@ -61,8 +61,9 @@ void BM_ListBuild(benchmark::State& st) {
   for (const auto& p : s.particles) { x.push_back(p.position); r.push_back(p.radius); }
   std::vector<std::uint8_t> a(x.size(), 1);
   PairList out;
+  CellGridWork work;  // kept between builds, as DemSystem does
   for (auto _ : st) {
-    build_pairs_cell_grid(x, r, a, 5e-4, out);
+    build_pairs_cell_grid(x, r, a, 5e-4, out, {}, &work);
     benchmark::DoNotOptimize(out.first.data());
   }
   st.SetItemsProcessed(st.iterations() * x.size());

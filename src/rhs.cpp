@@ -120,7 +120,7 @@ void DemSystem::update_neighbors_with(double max_d2) {
       if (state_.active[i]) shift_[i] += box_.wrap(state_.x[i]);
   x_at_build_ = state_.x;
   // Particle pairs: history follows the pair across the rebuild.
-  build_pairs_cell_grid(state_.x, props_.radius, state_.active, skin_, scratch_, box_);
+  build_pairs_cell_grid(state_.x, props_.radius, state_.active, skin_, scratch_, box_, &grid_work_);
   // The output's history buffer (rewritten by every evaluation) serves as the new list's committed history.
   if (history_) { transfer_history(pairs_, pair_hist_, scratch_, out_.pair_history); std::swap(pair_hist_, out_.pair_history); }
   std::swap(pairs_, scratch_);

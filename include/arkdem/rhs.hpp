@@ -217,6 +217,7 @@ class DemSystem {
   std::vector<std::uint8_t> pair_bonded_;   // per candidate pair
   std::vector<BondResult> bond_results_;    // scratch: per-bond results before their ordered application
   PairList scratch_;
+  CellGridWork grid_work_;  // the list build's buffers, kept between rebuilds
 };
 
 template <class Out>

@@ -30,8 +30,10 @@ void build_pairs_brute_force(const std::vector<Vec3>& x, const std::vector<doubl
 
 void build_pairs_cell_grid(const std::vector<Vec3>& x, const std::vector<double>& radius,
                            const std::vector<std::uint8_t>& active, double skin, PairList& out,
-                           const PeriodicBox& box) {
+                           const PeriodicBox& box, CellGridWork* work) {
   out.clear();
+  CellGridWork local;
+  CellGridWork& ws = work ? *work : local;
   const std::size_t n = x.size();
   Vec3 lo{std::numeric_limits<double>::max(), std::numeric_limits<double>::max(), std::numeric_limits<double>::max()};
   Vec3 hi = -lo;
@@ -67,13 +69,19 @@ void build_pairs_cell_grid(const std::vector<Vec3>& x, const std::vector<double>
     if (box.periodic[k]) { c %= dims[k]; if (c < 0) c += dims[k]; }
     return std::clamp(c, 0L, dims[k] - 1);
   };
-  std::vector<std::uint32_t> cell_of(n), start(n_cells + 1, 0), items(n_active);
-  for (std::size_t i = 0; i < n; ++i) {
-    if (!active[i]) continue;
-    const long c = coord(x[i], 0) + dims[0] * (coord(x[i], 1) + dims[1] * coord(x[i], 2));
-    cell_of[i] = static_cast<std::uint32_t>(c);
-    ++start[c + 1];
-  }
+  std::vector<std::uint32_t>& cell_of = ws.cell_of;
+  std::vector<std::uint32_t>& start = ws.start;
+  std::vector<std::uint32_t>& items = ws.items;
+  cell_of.resize(n);
+  start.assign(n_cells + 1, 0);
+  items.resize(n_active);
+  // Cell of each particle in parallel (the divisions are the cost), then a serial counting sort.
+#pragma omp parallel for schedule(static) if (n >= 2048)
+  for (std::size_t i = 0; i < n; ++i)
+    cell_of[i] = active[i] ? static_cast<std::uint32_t>(coord(x[i], 0) + dims[0] * (coord(x[i], 1) + dims[1] * coord(x[i], 2)))
+                           : 0;
+  for (std::size_t i = 0; i < n; ++i)
+    if (active[i]) ++start[cell_of[i] + 1];
   for (std::size_t c = 0; c < n_cells; ++c) start[c + 1] += start[c];
   {
     std::vector<std::uint32_t> fill(start.begin(), start.end() - 1);
@@ -101,7 +109,9 @@ void build_pairs_cell_grid(const std::vector<Vec3>& x, const std::vector<double>
   // Rows in parallel: each thread takes a contiguous range of particles and fills its own buffer; buffers are
   // joined in thread order, so the list is sorted by (first, second) whatever the thread count.
   const int max_threads = omp_get_max_threads();
-  std::vector<PairList> parts(max_threads);
+  std::vector<PairList>& parts = ws.parts;
+  if (parts.size() < static_cast<std::size_t>(max_threads)) parts.resize(max_threads);
+  for (PairList& p : parts) p.clear();
 #pragma omp parallel if (n >= 2048)
   {
     const int t = omp_get_thread_num(), nt = omp_get_num_threads();
@@ -135,11 +145,9 @@ void build_pairs_cell_grid(const std::vector<Vec3>& x, const std::vector<double>
   for (const auto& p : parts) total += p.size();
   out.first.reserve(total);
   out.second.reserve(total);
-  for (auto& p : parts) {  // each part freed once copied (peak memory at rebuilds)
+  for (auto& p : parts) {
     out.first.insert(out.first.end(), p.first.begin(), p.first.end());
     out.second.insert(out.second.end(), p.second.begin(), p.second.end());
-    std::vector<std::uint32_t>().swap(p.first);
-    std::vector<std::uint32_t>().swap(p.second);
   }
 }
 

@@ -17,11 +17,18 @@ struct PairList {
   void clear() { first.clear(); second.clear(); }
 };
 
+// Buffers of a build, kept between builds by a caller that rebuilds often (DemSystem): no allocation and no page
+// faults after the first build (fresh per-thread buffers cost more than the rows on two threads).
+struct CellGridWork {
+  std::vector<std::uint32_t> cell_of, start, items;
+  std::vector<PairList> parts;  // per thread
+};
+
 // Periodic axes of `box` use minimum-image distances (positions should lie in the box; the grid wraps them anyway).
 // The cell-grid build runs its rows in parallel (OpenMP); the list is the same, in the same order, for any thread count.
 void build_pairs_cell_grid(const std::vector<Vec3>& x, const std::vector<double>& radius,
                            const std::vector<std::uint8_t>& active, double skin, PairList& out,
-                           const PeriodicBox& box = {});
+                           const PeriodicBox& box = {}, CellGridWork* work = nullptr);
 void build_pairs_brute_force(const std::vector<Vec3>& x, const std::vector<double>& radius,
                              const std::vector<std::uint8_t>& active, double skin, PairList& out,
                              const PeriodicBox& box = {});
