@@ -106,6 +106,15 @@ void build_pairs_cell_grid(const std::vector<Vec3>& x, const std::vector<double>
     }
     return m;
   };
+  // Neighbouring coordinates of every cell coordinate along each axis, once per build (not per particle).
+  std::vector<long> nbr[3];
+  std::vector<int> nbr_count[3];
+  for (int k = 0; k < 3; ++k) {
+    nbr[k].resize(3 * static_cast<std::size_t>(dims[k]));
+    nbr_count[k].resize(static_cast<std::size_t>(dims[k]));
+    for (long c = 0; c < dims[k]; ++c) nbr_count[k][c] = neighbours(k, c, &nbr[k][3 * c]);
+  }
+  const bool periodic = box.any();
   // Rows in parallel: each thread takes a contiguous range of particles and fills its own buffer; buffers are
   // joined in thread order, so the list is sorted by (first, second) whatever the thread count.
   const int max_threads = omp_get_max_threads();
@@ -123,17 +132,26 @@ void build_pairs_cell_grid(const std::vector<Vec3>& x, const std::vector<double>
       row.clear();
       const long c = cell_of[i];
       const long cx = c % dims[0], cy = (c / dims[0]) % dims[1], cz = c / (dims[0] * dims[1]);
-      long nxs[3], nys[3], nzs[3];
-      const int mx = neighbours(0, cx, nxs), my = neighbours(1, cy, nys), mz = neighbours(2, cz, nzs);
+      const long* nxs = &nbr[0][3 * cx];
+      const long* nys = &nbr[1][3 * cy];
+      const long* nzs = &nbr[2][3 * cz];
+      const int mx = nbr_count[0][cx], my = nbr_count[1][cy], mz = nbr_count[2][cz];
+      const Vec3 xi = x[i];
+      const double ri = radius[i];
       for (int a = 0; a < mz; ++a)
-        for (int b = 0; b < my; ++b)
+        for (int b = 0; b < my; ++b) {
+          const long base = dims[0] * (nys[b] + dims[1] * nzs[a]);
           for (int d = 0; d < mx; ++d) {
-            const long cc = nxs[d] + dims[0] * (nys[b] + dims[1] * nzs[a]);
+            const long cc = nxs[d] + base;
             for (std::uint32_t s = start[cc]; s < start[cc + 1]; ++s) {
               const std::uint32_t j = items[s];
-              if (j > i && within(x[i], x[j], radius[i] + radius[j] + skin, box)) row.push_back(j);
+              if (j <= i) continue;
+              const double cut = ri + radius[j] + skin;  // the brute-force reference's expression
+              const Vec3 dij = periodic ? box.min_image(xi - x[j]) : xi - x[j];
+              if (norm2(dij) < cut * cut) row.push_back(j);
             }
           }
+        }
       std::sort(row.begin(), row.end());
       for (std::uint32_t j : row) {
         mine.first.push_back(static_cast<std::uint32_t>(i));
