@@ -52,7 +52,6 @@ DemSystem::DemSystem(Scene scene_in) : scene_(std::move(scene_in)), table_(build
     box_.length = d.max - d.min;
   }
   if (box_.any()) shift_.assign(n, Vec3{});  // only periodic axes wrap
-  x0_ = state_.x;
   out_.force.assign(n, Vec3{});
   if (rotation_) out_.torque.assign(n, Vec3{});
   out_.damping_force.assign(n, Vec3{});
@@ -206,6 +205,7 @@ void DemSystem::restore_checkpoint(const SystemCheckpoint& c) {
   out_.wall_history = wall_hist_;
   out_.bond_state = bond_state_;
   dissipated_ = c.dissipated;
+  external_work_ = c.external_work;
   removed_ = c.removed;
   released_ = c.released;
   initial_energy_ = c.initial_energy;
@@ -485,6 +485,22 @@ double DemSystem::engaging_contact_energy(std::uint32_t i, std::uint32_t j) cons
   return MixedNormal::eval(pp, overlap, r_eff).energy;
 }
 
+double DemSystem::applied_force_work(double scale, const Vec3* v) const {
+  double w = 0;
+  for (std::size_t q = 0; q < loaded_.size(); ++q)
+    if (state_.active[loaded_[q]]) w += dot(loaded_force_[q], scale * v[loaded_[q]]);
+  return w;
+}
+
+double DemSystem::applied_force_work(const Vec3* x_old, const Vec3* x_new) const {
+  double w = 0;
+  for (std::size_t q = 0; q < loaded_.size(); ++q) {
+    const std::uint32_t i = loaded_[q];
+    if (state_.active[i]) w += dot(loaded_force_[q], x_new[i] - x_old[i]);
+  }
+  return w;
+}
+
 void DemSystem::request_dissipation_rate() {
   need_rate_ = true;
   if (history_) { out_.pair_rate.resize(pairs_.size()); out_.wall_rate.resize(wall_pairs_.size()); }
@@ -557,12 +573,9 @@ std::size_t DemSystem::apply_domain() {
 
 Energies DemSystem::energies() const {
   Energies e;
-  const Vec3 g = scene_.simulator.external_acceleration;
   e.dissipated = dissipated_;
-  for (std::size_t q = 0; q < loaded_.size(); ++q)
-    e.external_work += dot(loaded_force_[q], unwrapped(loaded_[q]) - x0_[loaded_[q]]);
+  e.external_work = external_work_;
   for (std::size_t i = 0; i < state_.size(); ++i) {
-    e.external_work += dot(props_.mass[i] * g, unwrapped(i) - x0_[i]);
     if (!state_.active[i]) continue;
     e.kinetic_translational += 0.5 * props_.mass[i] * norm2(state_.v[i]);
     if (rotation_) e.kinetic_rotational += 0.5 * props_.inertia(i) * norm2(state_.w[i]);

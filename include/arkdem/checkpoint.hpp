@@ -26,7 +26,7 @@ struct SystemCheckpoint {
   std::vector<Vec3> pair_rate, wall_rate;                          // of the last evaluation (an RK first stage)
   std::vector<BondState> bond_rate;
   double elastic = 0, elastic_bond = 0;
-  double dissipated = 0, removed = 0, released = 0, initial_energy = 0;
+  double dissipated = 0, external_work = 0, removed = 0, released = 0, initial_energy = 0;
   std::uint64_t rebuilds = 0;
 };
 

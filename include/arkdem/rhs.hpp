@@ -101,7 +101,6 @@ class DemSystem {
   // The scene without its particle list (moved into state() and props(), and freed): materials, interactions,
   // walls, bonds, settings, source JSON.
   const Scene& scene() const { return scene_; }
-  const Vec3& initial_position(std::size_t i) const { return x0_[i]; }
   const ParticleProps& props() const { return props_; }
   const PairTable& pair_table() const { return table_; }
   State& state() { return state_; }
@@ -176,6 +175,14 @@ class DemSystem {
   // Dissipated energy. Integrators add the work of the dissipative forces over each kick (exactly the kinetic
   // energy those forces removed) and the slip losses of each force evaluation.
   double& dissipated() { return dissipated_; }
+  // The work of the external field and the applied forces, booked by the integrators as the particles move:
+  // (m g + F) . dx per particle and step (the same total as (m g + F) . (x - x0), without storing x0).
+  double& external_work() { return external_work_; }
+  // (m g + F) . dx for the particles with an applied force, their displacements given as scale * v (velocity
+  // Verlet's drift) or as x_new - x_old (an RK step); the field's part is field_work() per particle.
+  double applied_force_work(double scale, const Vec3* v) const;
+  double applied_force_work(const Vec3* x_old, const Vec3* x_new) const;
+  double field_work(std::size_t i, const Vec3& dx) const { return props_.mass[i] * dot(scene_.simulator.external_acceleration, dx); }
 
  private:
   template <class Law, bool Rot> void sweep(const StateView& s, double h);
@@ -188,7 +195,7 @@ class DemSystem {
   PairTable table_;
   ParticleProps props_;
   State state_;
-  std::vector<Vec3> x0_;           // initial positions (external work)
+  double external_work_ = 0;       // cumulative work of the field and the applied forces
   PeriodicBox box_;                // periodic axes of the domain (none without a domain)
   std::vector<Vec3> shift_;        // total shift added by wraps, per particle (empty without periodic axes)
   double dissipated_ = 0;
@@ -238,7 +245,7 @@ void DemSystem::write_checkpoint(Out& out) const {
   out("force", out_.force); out("torque", out_.torque);
   out("damping_force", out_.damping_force); out("damping_torque", out_.damping_torque);
   out("elastic", out_.elastic); out("elastic_bond", out_.elastic_bond);
-  out("dissipated", dissipated_); out("removed", removed_); out("released", released_);
+  out("dissipated", dissipated_); out("external_work", external_work_); out("removed", removed_); out("released", released_);
   out("initial_energy", initial_energy_);
   out("rebuilds", static_cast<std::uint64_t>(rebuilds_));
 }

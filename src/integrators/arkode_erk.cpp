@@ -10,6 +10,7 @@
 #include <string>
 
 #include "arkdem/integrators/nvector_dem.hpp"
+#include "arkdem/parallel.hpp"
 
 namespace arkdem {
 
@@ -263,6 +264,13 @@ void ArkodeErk::step(DemSystem& sys, double dt) {
   double t_ret = t_;
   check_flag(ERKStepEvolve(mem_, t_end, y_, &t_ret, ARK_NORMAL), "Evolve");
   t_ = t_end;
+  {  // the work of the field and the applied forces over the step, from the displacement (before any wrap)
+    const Vec3* x_new = reinterpret_cast<const Vec3*>(N_VGetArrayPointer(y_));
+    const Vec3* x_old = sys.state().x.data();
+    const auto& act = sys.state().active;
+    sys.external_work() += chunked_sum(n_, [&](std::size_t i) { return act[i] ? sys.field_work(i, x_new[i] - x_old[i]) : 0.0; }) +
+                           sys.applied_force_work(x_old, x_new);
+  }
   unpack(N_VGetArrayPointer(y_));
   // Between steps: the domain and the contact set. Either change invalidates the cached first stage.
   const std::size_t left = sys.apply_domain();

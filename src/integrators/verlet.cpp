@@ -13,13 +13,14 @@ namespace {
 // work of the dissipative forces over the kick, c F_d . (v_old + v_new) / 2 without the factor c / 2: exactly the
 // kinetic energy they removed, booked as dissipated energy so that the energy balance of a run closes up to the
 // integrator's own error. `max_d2` gets the largest squared displacement since the last neighbour build.
-double kick_range(DemSystem& sys, double c, double drift, std::size_t k0, std::size_t k1, double* max_d2 = nullptr) {
+double kick_range(DemSystem& sys, double c, double drift, std::size_t k0, std::size_t k1, double* max_d2 = nullptr,
+                  double* field = nullptr) {
   State& s = sys.state();
   const ParticleProps& p = sys.props();
   const ForceOutput& f = sys.forces();
   const bool rot = s.has_rotation();
   const Vec3* x_build = sys.positions_at_build().data();
-  double work = 0, d2 = 0;
+  double work = 0, d2 = 0, fw = 0;
   for (std::size_t i = k0; i < k1; ++i) {
     if (!s.active[i]) continue;
     const Vec3 v_old = s.v[i];
@@ -31,31 +32,39 @@ double kick_range(DemSystem& sys, double c, double drift, std::size_t k0, std::s
       wk += dot(f.damping_torque[i], w_old + s.w[i]);
     }
     if (drift != 0) {
-      s.x[i] += drift * s.v[i];
+      const Vec3 dx = drift * s.v[i];
+      s.x[i] += dx;
       if (max_d2) d2 = std::max(d2, norm2(s.x[i] - x_build[i]));
+      fw += sys.field_work(i, dx);
     }
     work += wk;
   }
   if (max_d2) *max_d2 = d2;
+  if (field) *field = fw;
   return work;
 }
 
-// The opening half kick and the drift, in fixed chunks (thread-count-independent sums); returns the largest squared
-// displacement since the last neighbour build, measured on the way.
+// The opening half kick and the drift, in fixed chunks (thread-count-independent sums), booking the work of the
+// field and the applied forces over the drift; returns the largest squared displacement since the last neighbour
+// build, measured on the way.
 double drift_kick(DemSystem& sys, double c, double drift) {
   const std::size_t n = sys.state().size();
   const std::size_t nc = (n + kSumChunk - 1) / kSumChunk;
-  thread_local std::vector<double> work_buf, d2_buf;  // the calling thread's; the loop uses plain pointers
-  work_buf.assign(nc, 0.0);
-  d2_buf.assign(nc, 0.0);
-  double* work = work_buf.data();
-  double* d2 = d2_buf.data();
+  thread_local std::vector<double> buf;  // the calling thread's; the loop uses a plain pointer
+  buf.assign(3 * nc, 0.0);
+  double* part = buf.data();
 #pragma omp parallel for schedule(static) if (n >= kParallelMin)
   for (std::size_t k = 0; k < nc; ++k)
-    work[k] = kick_range(sys, c, drift, k * kSumChunk, std::min(n, (k + 1) * kSumChunk), &d2[k]);
-  double total = 0, max_d2 = 0;
-  for (std::size_t k = 0; k < nc; ++k) { total += work[k]; max_d2 = std::max(max_d2, d2[k]); }
+    part[3 * k] = kick_range(sys, c, drift, k * kSumChunk, std::min(n, (k + 1) * kSumChunk), &part[3 * k + 1],
+                             &part[3 * k + 2]);
+  double total = 0, max_d2 = 0, field = 0;
+  for (std::size_t k = 0; k < nc; ++k) {
+    total += part[3 * k];
+    max_d2 = std::max(max_d2, part[3 * k + 1]);
+    field += part[3 * k + 2];
+  }
   sys.dissipated() -= 0.5 * c * total;
+  if (drift != 0) sys.external_work() += field + sys.applied_force_work(drift, sys.state().v.data());
   return max_d2;
 }
 

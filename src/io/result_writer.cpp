@@ -569,6 +569,7 @@ StoredRun read_stored_run(const std::string& path) {
       cp.step = read_scalar_attr<double>(c, "simulation_step", D, path);
       cp.integrator = read_string_attr(c, "integrator", path);
       y.dissipated = read_scalar_attr<double>(c, "dissipated", D, path);
+      y.external_work = read_scalar_attr<double>(c, "external_work", D, path);
       y.removed = read_scalar_attr<double>(c, "removed", D, path);
       y.released = read_scalar_attr<double>(c, "released", D, path);
       y.initial_energy = read_scalar_attr<double>(c, "initial_energy", D, path);

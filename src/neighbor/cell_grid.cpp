@@ -125,7 +125,7 @@ void build_pairs_cell_grid(const std::vector<Vec3>& x, const std::vector<double>
   {
     const int t = omp_get_thread_num(), nt = omp_get_num_threads();
     const std::size_t i0 = n * t / nt, i1 = n * (t + 1) / nt;
-    PairList& mine = parts[t];
+    PairList& mine = t == 0 ? out : parts[t];  // thread 0 writes the output directly (no copy, less memory)
     std::vector<std::uint32_t> row;
     for (std::size_t i = i0; i < i1; ++i) {
       if (!active[i]) continue;
@@ -159,13 +159,13 @@ void build_pairs_cell_grid(const std::vector<Vec3>& x, const std::vector<double>
       }
     }
   }
-  std::size_t total = 0;
-  for (const auto& p : parts) total += p.size();
+  std::size_t total = out.size();
+  for (int t = 1; t < max_threads; ++t) total += parts[t].size();
   out.first.reserve(total);
   out.second.reserve(total);
-  for (auto& p : parts) {
-    out.first.insert(out.first.end(), p.first.begin(), p.first.end());
-    out.second.insert(out.second.end(), p.second.begin(), p.second.end());
+  for (int t = 1; t < max_threads; ++t) {
+    out.first.insert(out.first.end(), parts[t].first.begin(), parts[t].first.end());
+    out.second.insert(out.second.end(), parts[t].second.begin(), parts[t].second.end());
   }
 }
 

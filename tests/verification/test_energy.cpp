@@ -204,6 +204,7 @@ TEST_P(Periodic, ElasticLatticeConservesMomentumAndEnergy) {
   };
   const auto [p0, scale] = momentum();
   const double e0 = sm.system().initial_energy();
+  const std::vector<Vec3> x_start = sm.system().state().x;
   double worst = 0;
   std::size_t most = 0;
   while (!sm.finished()) {
@@ -219,7 +220,7 @@ TEST_P(Periodic, ElasticLatticeConservesMomentumAndEnergy) {
   // Every particle crossed the box (drift 2 m/s x 0.01 s = 20 mm = 1.78 L along x) and is still active.
   for (std::size_t i = 0; i < sm.system().state().size(); ++i) {
     EXPECT_TRUE(sm.system().state().active[i]);
-    EXPECT_GT(sm.system().unwrapped(i).x - sm.system().initial_position(i).x, 1.5 * L);
+    EXPECT_GT(sm.system().unwrapped(i).x - x_start[i].x, 1.5 * L);
   }
   EXPECT_GT(sm.system().rebuilds(), 10u);
 }
