@@ -112,12 +112,20 @@ void DemSystem::update_neighbors(bool force_rebuild) {
 
 void DemSystem::update_neighbors_with(double max_d2) {
   const std::size_t n = state_.size();
-  if (4.0 * max_d2 <= skin_ * skin_) return;
+  const double room = skin_ - build_slack_;  // what the true displacements may use, rounding of x_build allowed for
+  if (room > 0 && 4.0 * max_d2 <= room * room) return;
   ++rebuilds_;
   if (box_.any())
     for (std::size_t i = 0; i < n; ++i)
       if (state_.active[i]) shift_[i] += box_.wrap(state_.x[i]);
-  x_at_build_ = state_.x;
+  x_at_build_.resize(n);
+  double x_max = 0;
+  for (std::size_t i = 0; i < n; ++i) {
+    x_at_build_[i] = to_float(state_.x[i]);
+    x_max = std::max({x_max, std::fabs(state_.x[i].x), std::fabs(state_.x[i].y), std::fabs(state_.x[i].z)});
+  }
+  // |x - float(x)| <= |x| 2^-24 per component; twice that bound in the norm (both ends of 2 max|dx|), with margin
+  build_slack_ = 4.0 * std::sqrt(3.0) * x_max * std::ldexp(1.0, -24);
   // Particle pairs: history follows the pair across the rebuild.
   build_pairs_cell_grid(state_.x, props_.radius, state_.active, skin_, scratch_, box_, &grid_work_);
   // The output's history buffer (rewritten by every evaluation) serves as the new list's committed history.
@@ -181,6 +189,7 @@ void DemSystem::restore_checkpoint(const SystemCheckpoint& c) {
   state_ = c.state;
   shift_ = c.shift;
   x_at_build_ = c.x_at_build;
+  build_slack_ = c.build_slack;
   pairs_ = c.pairs;
   wall_pairs_ = c.wall_pairs;
   pair_hist_ = c.pair_history;

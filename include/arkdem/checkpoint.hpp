@@ -16,7 +16,9 @@ namespace arkdem {
 // Read back from a result file (DemSystem::write_checkpoint names the fields for writing).
 struct SystemCheckpoint {
   State state;
-  std::vector<Vec3> shift, x_at_build;  // periodic wraps so far; positions at the last neighbour build
+  std::vector<Vec3> shift;         // periodic wraps so far
+  std::vector<Vec3f> x_at_build;   // positions at the last neighbour build (single precision)
+  double build_slack = 0;          // the displacement test's allowance for that rounding
   PairList pairs, wall_pairs;
   std::vector<Vec3> pair_history, wall_history;
   std::vector<BondState> bond_state;

@@ -122,7 +122,10 @@ class DemSystem {
   // The same decision from a largest squared displacement since the last build that the caller computed (velocity
   // Verlet measures it while it drifts, saving a pass over the positions).
   void update_neighbors_with(double max_displacement2);
-  const std::vector<Vec3>& positions_at_build() const { return x_at_build_; }
+  // Positions at the last build, in single precision (12 bytes per particle fewer); the test allows for their
+  // rounding: a rebuild comes when 2 max|x - x_build| + build_slack() > skin.
+  const std::vector<Vec3f>& positions_at_build() const { return x_at_build_; }
+  double build_slack() const { return build_slack_; }
   // Forces and torques at the current state; `h` is the time over which the tangential history is advanced
   // with the current relative velocity (the step for velocity Verlet; 0 for an RK stage).
   void compute_forces(double h);
@@ -208,7 +211,8 @@ class DemSystem {
   std::vector<Vec3> pair_hist_, wall_hist_;
   std::vector<std::uint32_t> first_offsets_, wall_offsets_;  // row starts per particle
   std::vector<BlockWork> blocks_;                             // per block, reused
-  std::vector<Vec3> x_at_build_;
+  std::vector<Vec3f> x_at_build_;
+  double build_slack_ = 0;
   std::size_t rebuilds_ = 0;
   ForceOutput out_;
   double released_ = 0;                // elastic energy of bonds when they broke
@@ -230,7 +234,7 @@ class DemSystem {
 template <class Out>
 void DemSystem::write_checkpoint(Out& out) const {
   out("x", state_.x); out("v", state_.v); out("w", state_.w); out("active", state_.active);
-  out("shift", shift_); out("x_at_build", x_at_build_);
+  out("shift", shift_); out("x_at_build", x_at_build_); out("build_slack", build_slack_);
   out("pairs_first", pairs_.first); out("pairs_second", pairs_.second);
   out("wall_pairs_particle", wall_pairs_.first); out("wall_pairs_wall", wall_pairs_.second);
   out("pair_history", pair_hist_); out("wall_history", wall_hist_);

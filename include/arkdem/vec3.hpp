@@ -26,6 +26,13 @@ constexpr Vec3 cross(const Vec3& a, const Vec3& b) {
   return {a.y * b.z - a.z * b.y, a.z * b.x - a.x * b.z, a.x * b.y - a.y * b.x};
 }
 constexpr double norm2(const Vec3& a) { return dot(a, a); }
+// Positions stored in single precision where only a distance bound is needed (the neighbour-list displacement test).
+struct Vec3f {
+  float x = 0, y = 0, z = 0;
+};
+inline Vec3f to_float(const Vec3& a) { return {static_cast<float>(a.x), static_cast<float>(a.y), static_cast<float>(a.z)}; }
+constexpr Vec3 operator-(const Vec3& a, const Vec3f& b) { return {a.x - b.x, a.y - b.y, a.z - b.z}; }
+
 inline double norm(const Vec3& a) { return std::sqrt(dot(a, a)); }
 // `a` projected onto the plane normal to the unit vector `n`, its length kept: how stored tangential quantities
 // (a contact's spring history, a bond's shear force and bending moment) follow a turning normal.

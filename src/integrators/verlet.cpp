@@ -19,7 +19,7 @@ double kick_range(DemSystem& sys, double c, double drift, std::size_t k0, std::s
   const ParticleProps& p = sys.props();
   const ForceOutput& f = sys.forces();
   const bool rot = s.has_rotation();
-  const Vec3* x_build = sys.positions_at_build().data();
+  const Vec3f* x_build = sys.positions_at_build().data();
   double work = 0, d2 = 0, fw = 0;
   for (std::size_t i = k0; i < k1; ++i) {
     if (!s.active[i]) continue;

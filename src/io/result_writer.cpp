@@ -474,6 +474,7 @@ namespace {
 struct CheckpointOut {
   hid_t g;
   void operator()(const char* name, const std::vector<Vec3>& v) { write_vec(g, name, H5T_IEEE_F64LE, H5T_NATIVE_DOUBLE, v, 3); }
+  void operator()(const char* name, const std::vector<Vec3f>& v) { write_vec(g, name, H5T_IEEE_F32LE, H5T_NATIVE_FLOAT, v, 3); }
   void operator()(const char* name, const std::vector<BondState>& v) { write_vec(g, name, H5T_IEEE_F64LE, H5T_NATIVE_DOUBLE, v, 7); }
   void operator()(const char* name, const std::vector<double>& v) { write_vec(g, name, H5T_IEEE_F64LE, H5T_NATIVE_DOUBLE, v); }
   void operator()(const char* name, const std::vector<std::uint8_t>& v) { write_vec(g, name, H5T_STD_U8LE, H5T_NATIVE_UINT8, v); }
@@ -582,7 +583,8 @@ StoredRun read_stored_run(const std::string& path) {
       y.state.w = read_vec<Vec3>(c, "w", D, path);
       y.state.active = read_vec<std::uint8_t>(c, "active", H5T_NATIVE_UINT8, path);
       y.shift = read_vec<Vec3>(c, "shift", D, path);
-      y.x_at_build = read_vec<Vec3>(c, "x_at_build", D, path);
+      y.x_at_build = read_vec<Vec3f>(c, "x_at_build", H5T_NATIVE_FLOAT, path);
+      y.build_slack = read_scalar_attr<double>(c, "build_slack", D, path);
       y.pairs.first = read_vec<std::uint32_t>(c, "pairs_first", H5T_NATIVE_UINT32, path);
       y.pairs.second = read_vec<std::uint32_t>(c, "pairs_second", H5T_NATIVE_UINT32, path);
       y.wall_pairs.first = read_vec<std::uint32_t>(c, "wall_pairs_particle", H5T_NATIVE_UINT32, path);

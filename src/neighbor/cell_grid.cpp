@@ -121,6 +121,16 @@ void build_pairs_cell_grid(const std::vector<Vec3>& x, const std::vector<double>
   std::vector<PairList>& parts = ws.parts;
   if (parts.size() < static_cast<std::size_t>(max_threads)) parts.resize(max_threads);
   for (PairList& p : parts) p.clear();
+  // Room for the expected list up front: growing by doubling would hold up to three times the list at once.
+  if (ws.last_total) {
+    const std::size_t expect = ws.last_total + ws.last_total / 10 + 64;
+    out.first.reserve(expect);
+    out.second.reserve(expect);
+    for (int t = 1; t < max_threads; ++t) {
+      parts[t].first.reserve(expect / max_threads);
+      parts[t].second.reserve(expect / max_threads);
+    }
+  }
 #pragma omp parallel if (n >= 2048)
   {
     const int t = omp_get_thread_num(), nt = omp_get_num_threads();
@@ -167,6 +177,12 @@ void build_pairs_cell_grid(const std::vector<Vec3>& x, const std::vector<double>
     out.first.insert(out.first.end(), parts[t].first.begin(), parts[t].first.end());
     out.second.insert(out.second.end(), parts[t].second.begin(), parts[t].second.end());
   }
+  // A list far below its capacity (the first build, or a loosening packing) gives the memory back.
+  if (out.first.capacity() > total + total / 4 + 1024) {
+    out.first.shrink_to_fit();
+    out.second.shrink_to_fit();
+  }
+  ws.last_total = total;
 }
 
 void build_wall_pairs(const std::vector<Vec3>& x, const std::vector<double>& radius,

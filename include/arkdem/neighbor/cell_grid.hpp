@@ -22,6 +22,7 @@ struct PairList {
 struct CellGridWork {
   std::vector<std::uint32_t> cell_of, start, items;
   std::vector<PairList> parts;  // per thread
+  std::size_t last_total = 0;   // pairs found by the previous build: room is reserved for 10 % more
 };
 
 // Periodic axes of `box` use minimum-image distances (positions should lie in the box; the grid wraps them anyway).
