@@ -1,4 +1,4 @@
-// The cell-grid candidate list equals the O(N^2) brute-force list.
+// The cell-grid candidate list equals the O(N^2) brute-force list; the Verlet list misses no contact between rebuilds.
 #include <gtest/gtest.h>
 
 #include <omp.h>
@@ -7,6 +7,8 @@
 #include <random>
 
 #include "arkdem/neighbor/cell_grid.hpp"
+#include "arkdem/simulator.hpp"
+#include "support/scenes.hpp"
 
 using namespace arkdem;
 
@@ -119,4 +121,43 @@ TEST(Neighbor, ParallelBuildIndependentOfThreads) {
   omp_set_num_threads(before);
   EXPECT_EQ(one.first, two.first);
   EXPECT_EQ(one.second, two.second);
+}
+
+
+// Between rebuilds the Verlet list must hold every pair that touches: after every step of a fast polydisperse gas,
+// the contacts the force sweep found equal the brute-force count of overlapping pairs. Run near the origin and
+// 100 m away from it, where the single-precision positions kept at a build round by ~1e-5 m and the displacement
+// test's allowance for that rounding decides the rebuilds.
+TEST(Neighbor, VerletListMissesNoContactBetweenRebuilds) {
+  using namespace arkdem::test;
+  for (const double offset : {0.0, 100.0}) {
+    std::mt19937_64 rng(11);
+    std::uniform_real_distribution<double> u(0, 1);
+    json particles = json::array();
+    for (int k = 0; k < 343; ++k) {  // a jittered 7^3 grid of 3 mm, radii 0.4-1.2 mm: no overlap at the start
+      const double r = 4e-4 * std::pow(3.0, u(rng));
+      const double gx = 3e-3 * (k % 7), gy = 3e-3 * (k / 7 % 7), gz = 3e-3 * (k / 49);
+      particles.push_back(particle(offset + gx + 2e-4 * u(rng), gy + 2e-4 * u(rng), gz + 2e-4 * u(rng),
+                                   2 * u(rng) - 1, 2 * u(rng) - 1, 2 * u(rng) - 1, r, "m"));
+    }
+    json j{{"materials", {material("m", 2500, 1e8, 0.3)}}, {"interactions", {hertz("m", "m", 0.9)}},
+           {"particles", particles}, {"simulator", simulator(2e-6, 1e-3, 4e-3)}};
+    Simulator sim(make_scene(j));
+    std::size_t steps = 0, touching_steps = 0;
+    while (!sim.finished()) {
+      const auto bad = sim.step();
+      ASSERT_FALSE(bad) << bad->message();
+      const State& s = sim.system().state();
+      const auto& rad = sim.system().props().radius;
+      std::size_t overlapping = 0;
+      for (std::size_t a = 0; a < s.size(); ++a)
+        for (std::size_t b = a + 1; b < s.size(); ++b)
+          overlapping += norm2(s.x[a] - s.x[b]) < (rad[a] + rad[b]) * (rad[a] + rad[b]);
+      ASSERT_EQ(sim.system().forces().touching_pairs, overlapping) << "offset " << offset << ", step " << steps;
+      touching_steps += overlapping > 0;
+      ++steps;
+    }
+    EXPECT_GT(touching_steps, steps / 2) << "the gas must collide";
+    EXPECT_GT(sim.system().rebuilds(), 5u);
+  }
 }
