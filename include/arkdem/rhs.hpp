@@ -123,9 +123,8 @@ class DemSystem {
   // Verlet measures it while it drifts, saving a pass over the positions).
   void update_neighbors_with(double max_displacement2);
   // Positions at the last build, in single precision (12 bytes per particle fewer); the test allows for their
-  // rounding: a rebuild comes when 2 max|x - x_build| + build_slack() > skin.
+  // rounding: a rebuild comes when 2 max|x - x_build| + build_slack_ > skin.
   const std::vector<Vec3f>& positions_at_build() const { return x_at_build_; }
-  double build_slack() const { return build_slack_; }
   // Forces and torques at the current state; `h` is the time over which the tangential history is advanced
   // with the current relative velocity (the step for velocity Verlet; 0 for an RK stage).
   void compute_forces(double h);
