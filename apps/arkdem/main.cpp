@@ -175,7 +175,14 @@ int cmd_continue(const std::string& result, double end_time, int threads, bool q
   arkdem::Scene scene = arkdem::parse_scene(stored.scene_json, origin, stored.integrator);
   scene.simulator.end_time = end_time;
   if (threads > 0) omp_set_num_threads(threads);
-  arkdem::Simulator sim(std::move(scene), stored.checkpoint);
+  std::optional<arkdem::Simulator> sim_slot;
+  try {
+    sim_slot.emplace(std::move(scene), stored.checkpoint);
+  } catch (const std::runtime_error& e) {  // the checkpoint does not fit its own scene: a damaged file
+    std::cerr << result << ": " << e.what() << "\n";
+    return 2;
+  }
+  arkdem::Simulator& sim = *sim_slot;
   arkdem::ResultWriter writer(arkdem::ResultWriter::Continue{}, result, sim.system(), end_time);
   char what[96];
   std::snprintf(what, sizeof what, "continuing from t = %.6e s, ", stored.checkpoint.time);

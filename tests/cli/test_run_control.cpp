@@ -278,6 +278,26 @@ TEST_F(RunControl, ContinueBadInput) {
   r = run("run " + scene + " -o " + out() + " --overwrite --end-time 1");
   EXPECT_EQ(r.code, 2);
   EXPECT_NE(r.output.find("--end-time goes with --continue"), std::string::npos) << r.output;
+  // A checkpoint that does not fit its scene (here: its integrator renamed): refused, the file untouched.
+  {
+    const hid_t f = H5Fopen(out().c_str(), H5F_ACC_RDWR, H5P_DEFAULT);
+    ASSERT_GE(f, 0);
+    const hid_t g = H5Gopen2(f, "checkpoint", H5P_DEFAULT);
+    H5Adelete(g, "integrator");
+    const hid_t t = H5Tcopy(H5T_C_S1);
+    H5Tset_size(t, H5T_VARIABLE);
+    const hid_t sp = H5Screate(H5S_SCALAR);
+    const hid_t a = H5Acreate2(g, "integrator", t, sp, H5P_DEFAULT, H5P_DEFAULT);
+    const char* other = "arkode:RK4";
+    H5Awrite(a, t, &other);
+    H5Aclose(a); H5Sclose(sp); H5Tclose(t); H5Gclose(g); H5Fclose(f);
+  }
+  const auto before = fs::file_size(out());
+  r = run("run --continue " + out() + " --end-time 1");
+  EXPECT_EQ(r.code, 2) << r.output;
+  EXPECT_NE(r.output.find("run.h5: checkpoint: written by integrator 'arkode:RK4'"), std::string::npos) << r.output;
+  EXPECT_EQ(fs::file_size(out()), before);
+  EXPECT_FALSE(fs::exists(out() + ".partial"));
   // Not a result file, and a run that became unstable (no checkpoint): refused, the file untouched.
   r = run("run --continue " + scene + " --end-time 1");
   EXPECT_EQ(r.code, 2);
