@@ -169,28 +169,32 @@ T read_scalar_attr(hid_t obj, const char* name, hid_t type, const std::string& f
   if (st < 0) throw std::runtime_error(file + ": cannot read attribute '" + name + "'");
   return value;
 }
+// One variable-length string from an open attribute or scalar dataset; false if it cannot be read.
+bool read_vlen_string(hid_t id, bool attribute, std::string& out) {
+  const hid_t t = string_type();
+  char* p = nullptr;
+  const herr_t st = attribute ? H5Aread(id, t, &p) : H5Dread(id, t, H5S_ALL, H5S_ALL, H5P_DEFAULT, &p);
+  out = p ? p : "";
+  if (p) H5free_memory(p);
+  H5Tclose(t);
+  return st >= 0;
+}
 std::string read_string_attr(hid_t obj, const char* name, const std::string& file) {
   const hid_t a = H5Aopen(obj, name, H5P_DEFAULT);
   if (a < 0) throw std::runtime_error(file + ": attribute '" + name + "' is missing");
-  const hid_t t = string_type();
-  char* p = nullptr;
-  const herr_t st = H5Aread(a, t, &p);
-  std::string v = p ? p : "";
-  if (p) H5free_memory(p);
-  H5Tclose(t); H5Aclose(a);
-  if (st < 0) throw std::runtime_error(file + ": cannot read attribute '" + name + "'");
+  std::string v;
+  const bool ok = read_vlen_string(a, true, v);
+  H5Aclose(a);
+  if (!ok) throw std::runtime_error(file + ": cannot read attribute '" + name + "'");
   return v;
 }
 std::string read_string_dataset(hid_t loc, const char* name, const std::string& file) {
   const hid_t d = H5Dopen2(loc, name, H5P_DEFAULT);
   if (d < 0) throw std::runtime_error(file + ": /run/" + name + " is missing");
-  const hid_t t = string_type();
-  char* p = nullptr;
-  const herr_t st = H5Dread(d, t, H5S_ALL, H5S_ALL, H5P_DEFAULT, &p);
-  std::string v = p ? p : "";
-  if (p) H5free_memory(p);
-  H5Tclose(t); H5Dclose(d);
-  if (st < 0) throw std::runtime_error(file + ": cannot read /run/" + name);
+  std::string v;
+  const bool ok = read_vlen_string(d, false, v);
+  H5Dclose(d);
+  if (!ok) throw std::runtime_error(file + ": cannot read /run/" + name);
   return v;
 }
 bool exists(hid_t loc, const char* name) { return H5Lexists(loc, name, H5P_DEFAULT) > 0; }

@@ -17,13 +17,12 @@ csv=out/performance/collision_overhead.csv
 echo "scene,threads,collisions_saved,rep,steps,loop_s,collisions,file_bytes" > "$csv"
 tmp=$(mktemp -d)
 trap 'rm -rf "$tmp"' EXIT
-dims() { case $1 in 1e3) echo "10 10 10";; 1e4|dense1e4) echo "20 20 25";; 1e5|dense1e5) echo "50 50 40";; esac; }
+source studies/performance/common.sh
 for size in "${sizes[@]}"; do
   read -r nx ny nz <<<"$(dims "$size")"
   if [[ $size == dense* ]]; then
-    src="$shared/data/dense_${size#dense}.csv"
-    [ -f "$src" ] || { [ -f "$src.gz" ] && gunzip -c "$src.gz" > "$tmp/dense.csv" && src="$tmp/dense.csv"; }
-    [ -f "$src" ] || { echo "no dense bed for $size in $shared/data" >&2; continue; }
+    src=$(dense_bed "$size" "$shared" "$tmp")
+    [ -n "$src" ] || continue
     /usr/bin/python3 studies/performance/peer_scene.py --dense "$src" "$nx" "$ny" "$nz" "$steps" verlet > "$tmp/off.json"
   else
     /usr/bin/python3 studies/performance/peer_scene.py "$nx" "$ny" "$nz" "$steps" verlet > "$tmp/off.json"

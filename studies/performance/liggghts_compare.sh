@@ -25,16 +25,15 @@ csv=out/performance/liggghts_compare.csv
 echo "scene,threads,code,rep,steps,loop_s,contacts_per_particle" > "$csv"
 tmp=$(mktemp -d)
 trap 'rm -rf "$tmp"' EXIT
-dims() { case $1 in 1e3) echo "10 10 10";; 1e4|dense1e4) echo "20 20 25";; 1e5|dense1e5) echo "50 50 40";; 1e6) echo "100 100 100";; esac; }
+source studies/performance/common.sh
 for size in "${sizes[@]}"; do
   read -r nx ny nz <<<"$(dims "$size")"
   n=$((nx * ny * nz))
   deck=studies/performance/peer_liggghts.in
   extra=()
   if [[ $size == dense* ]]; then
-    src="$shared/data/dense_${size#dense}.csv"
-    [ -f "$src" ] || { [ -f "$src.gz" ] && gunzip -c "$src.gz" > "$tmp/dense.csv" && src="$tmp/dense.csv"; }
-    [ -f "$src" ] || { echo "no dense bed for $size in $shared/data" >&2; continue; }
+    src=$(dense_bed "$size" "$shared" "$tmp")
+    [ -n "$src" ] || continue
     /usr/bin/python3 studies/performance/peer_scene.py --dense "$src" "$nx" "$ny" "$nz" "$steps" verlet > "$tmp/s.json"
     /usr/bin/python3 studies/performance/csv_to_liggghts.py "$src" "$nx" "$ny" "$nz" > "$tmp/data.lmp"
     deck=studies/performance/peer_liggghts_dense.in

@@ -53,6 +53,16 @@ class Cli : public ::testing::Test {
                     "simulation_domain": {"min": [-1, -1, -1], "max": [1, 1, 1]}}
     })");
   }
+  // valid() made unstable: five times the recommended step and two spheres driven into each other.
+  static json unstable() {
+    json j = valid();
+    j["simulator"]["simulation_step"] = {{"fraction_of_recommended", 5.0}};
+    j["simulator"]["saving_step"] = 1e-2;
+    j["simulator"]["end_time"] = 1.0;
+    j["particles"][1]["position"] = {2.05e-3, 0, 0};
+    j["particles"][1]["velocity"] = {-1, 0, 0};
+    return j;
+  }
   std::string write(const std::string& name, const std::string& text) {
     const fs::path f = dir / name;
     std::ofstream(f) << text;

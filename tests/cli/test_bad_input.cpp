@@ -239,12 +239,7 @@ TEST_F(Cli, ExistingResultIsNeverLost) {
 }
 
 TEST_F(Cli, UnstableRunExitsThreeAndKeepsAReadableVerdict) {
-  json j = valid();
-  j["simulator"]["simulation_step"] = {{"fraction_of_recommended", 5.0}};
-  j["simulator"]["saving_step"] = 1e-2;
-  j["simulator"]["end_time"] = 1.0;
-  j["particles"][1]["position"] = {2.05e-3, 0, 0};
-  j["particles"][1]["velocity"] = {-1, 0, 0};
+  const json j = unstable();
   const std::string out = (dir / "unstable.h5").string();
   const Result r = run("run " + write("u.json", j.dump()) + " -o " + out);
   EXPECT_EQ(r.code, 3) << r.output;

@@ -302,12 +302,7 @@ TEST_F(RunControl, ContinueBadInput) {
   r = run("run --continue " + scene + " --end-time 1");
   EXPECT_EQ(r.code, 2);
   EXPECT_NE(r.output.find("not a readable HDF5 file"), std::string::npos) << r.output;
-  json j = valid();
-  j["simulator"]["simulation_step"] = {{"fraction_of_recommended", 5.0}};
-  j["simulator"]["saving_step"] = 1e-2;
-  j["simulator"]["end_time"] = 1.0;
-  j["particles"][1]["position"] = {2.05e-3, 0, 0};
-  j["particles"][1]["velocity"] = {-1, 0, 0};
+  const json j = unstable();
   const std::string bad = (dir / "unstable.h5").string();
   ASSERT_EQ(run("run " + write("u.json", j.dump()) + " -o " + bad).code, 3);
   const auto size = fs::file_size(bad);
