@@ -193,6 +193,7 @@ RunSummary Simulator::run(ResultWriter* writer, const RunOptions& opts) {
   r.status = "completed";
   if (due() && !resumed) save();
   if (recorder_ && !resumed) recorder_->observe(sys_, time());  // contacts closed at the start
+  write_seconds = 0;  // the initial save came before the loop's clock starts: not to be subtracted from it
   const auto start = clock::now();
   const std::uint64_t n_start = n_;  // a continued run's rate counts its own steps
   auto last_print = start, last_key = start;

@@ -4,6 +4,7 @@
 
 #include <unistd.h>
 
+#include <chrono>
 #include <filesystem>
 
 #include "arkdem/simulator.hpp"
@@ -91,4 +92,19 @@ TEST(Results, AbandonedWriterLeavesNoFile) {
   }
   EXPECT_FALSE(std::filesystem::exists(path));
   EXPECT_FALSE(std::filesystem::exists(path + ".partial"));
+}
+
+TEST(Results, WallTimeIsTheLoopsAlone) {
+  // Two steps: the loop takes microseconds, writing the initial state far longer; the loop time must stay positive
+  // (it once subtracted the initial save, which comes before the loop's clock starts) and below the whole call.
+  const auto path = temp_file("arkdem_test_results4.h5");
+  Simulator sim(two_particles(1e-6, 1e-6, 2e-6));
+  const auto t0 = std::chrono::steady_clock::now();
+  const RunSummary r = run_into(sim, path);
+  const double whole = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+  EXPECT_EQ(r.steps, 2u);
+  EXPECT_GT(r.wall_time, 0.0);
+  EXPECT_LT(r.wall_time, whole);
+  std::filesystem::remove(path);
+  std::filesystem::remove(std::filesystem::path(path).replace_extension(".xdmf"));
 }
