@@ -242,6 +242,60 @@ struct ResultWriter::Impl {
 };
 
 namespace {
+// The per-time-point series, one list for creating a file and for opening one to continue: member, path, file and
+// memory type, shape after the time axis (N particles or B bonds, times 3 for vectors).
+enum class Tail { None, N, N3, B, B3 };
+struct SeriesSpec {
+  Series ResultWriter::Impl::*member;
+  const char* path;
+  hid_t file_type, mem_type;
+  Tail tail;
+};
+const SeriesSpec* series_specs(std::size_t& count) {
+  using I = ResultWriter::Impl;
+  static const SeriesSpec specs[] = {
+      {&I::time, "time", H5T_IEEE_F64LE, H5T_NATIVE_DOUBLE, Tail::None},
+      {&I::position, "particles/position", H5T_IEEE_F64LE, H5T_NATIVE_DOUBLE, Tail::N3},
+      {&I::velocity, "particles/velocity", H5T_IEEE_F64LE, H5T_NATIVE_DOUBLE, Tail::N3},
+      {&I::angular_velocity, "particles/angular_velocity", H5T_IEEE_F64LE, H5T_NATIVE_DOUBLE, Tail::N3},
+      {&I::active, "particles/active", H5T_STD_U8LE, H5T_NATIVE_UINT8, Tail::N},
+      {&I::e_kin, "energy/kinetic_translational", H5T_IEEE_F64LE, H5T_NATIVE_DOUBLE, Tail::None},
+      {&I::e_rot, "energy/kinetic_rotational", H5T_IEEE_F64LE, H5T_NATIVE_DOUBLE, Tail::None},
+      {&I::e_el, "energy/elastic", H5T_IEEE_F64LE, H5T_NATIVE_DOUBLE, Tail::None},
+      {&I::e_diss, "energy/dissipated", H5T_IEEE_F64LE, H5T_NATIVE_DOUBLE, Tail::None},
+      {&I::e_ext, "energy/external_work", H5T_IEEE_F64LE, H5T_NATIVE_DOUBLE, Tail::None},
+      {&I::e_removed, "energy/removed_by_domain", H5T_IEEE_F64LE, H5T_NATIVE_DOUBLE, Tail::None},
+      {&I::e_bond, "energy/elastic_bond", H5T_IEEE_F64LE, H5T_NATIVE_DOUBLE, Tail::None},
+      {&I::e_break, "energy/released_by_breakage", H5T_IEEE_F64LE, H5T_NATIVE_DOUBLE, Tail::None},
+      {&I::bond_active, "bonds/active", H5T_STD_U8LE, H5T_NATIVE_UINT8, Tail::B},
+      {&I::bond_broken, "bonds/broken", H5T_STD_U8LE, H5T_NATIVE_UINT8, Tail::B},
+      {&I::bond_force, "bonds/force", H5T_IEEE_F64LE, H5T_NATIVE_DOUBLE, Tail::B3},
+      {&I::bond_moment, "bonds/moment", H5T_IEEE_F64LE, H5T_NATIVE_DOUBLE, Tail::B3},
+  };
+  count = sizeof specs / sizeof specs[0];
+  return specs;
+}
+// Creates (or, continuing, opens) every series the system needs: the bond ones only with bonds.
+void for_each_series(ResultWriter::Impl& m, const DemSystem& sys, hid_t root, bool create) {
+  std::size_t count = 0;
+  const SeriesSpec* specs = series_specs(count);
+  const hsize_t n = sys.state().size(), nb = sys.scene().bonds.size();
+  for (std::size_t k = 0; k < count; ++k) {
+    const SeriesSpec& sp = specs[k];
+    const bool bond = sp.tail == Tail::B || sp.tail == Tail::B3;
+    if (bond && !sys.has_bonds()) continue;
+    Series& s = m.*sp.member;
+    if (!create) { s.open(root, sp.path, sp.mem_type); continue; }
+    switch (sp.tail) {
+      case Tail::None: s.create(root, sp.path, sp.file_type, sp.mem_type, {}); break;
+      case Tail::N: s.create(root, sp.path, sp.file_type, sp.mem_type, {n}); break;
+      case Tail::N3: s.create(root, sp.path, sp.file_type, sp.mem_type, {n, 3}); break;
+      case Tail::B: s.create(root, sp.path, sp.file_type, sp.mem_type, {nb}); break;
+      case Tail::B3: s.create(root, sp.path, sp.file_type, sp.mem_type, {nb, 3}); break;
+    }
+  }
+}
+
 const char* const kCollisionNames[] = {"particle_a", "particle_b", "time_start", "time_end", "max_total_force",
                                        "max_normal_force", "max_tangential_force", "normal_velocity",
                                        "tangential_velocity", "contact_point"};
@@ -274,22 +328,8 @@ ResultWriter::ResultWriter(const std::string& path, const DemSystem& sys, const 
     write_vector_dataset(gp, "radius", sys.props().radius);
     write_vector_dataset(gp, "mass", sys.props().mass);
     write_array(gp, "material", H5T_STD_I32LE, H5T_NATIVE_INT, sys.props().material.data(), n);
-    m.position.create(gp, "position", H5T_IEEE_F64LE, H5T_NATIVE_DOUBLE, {n, 3});
-    m.velocity.create(gp, "velocity", H5T_IEEE_F64LE, H5T_NATIVE_DOUBLE, {n, 3});
-    m.angular_velocity.create(gp, "angular_velocity", H5T_IEEE_F64LE, H5T_NATIVE_DOUBLE, {n, 3});
-    m.active.create(gp, "active", H5T_STD_U8LE, H5T_NATIVE_UINT8, {n});
     H5Gclose(gp);
-    m.time.create(root, "time", H5T_IEEE_F64LE, H5T_NATIVE_DOUBLE, {});
-    const hid_t ge = H5Gcreate2(root, "energy", H5P_DEFAULT, H5P_DEFAULT, H5P_DEFAULT);
-    m.e_kin.create(ge, "kinetic_translational", H5T_IEEE_F64LE, H5T_NATIVE_DOUBLE, {});
-    m.e_rot.create(ge, "kinetic_rotational", H5T_IEEE_F64LE, H5T_NATIVE_DOUBLE, {});
-    m.e_el.create(ge, "elastic", H5T_IEEE_F64LE, H5T_NATIVE_DOUBLE, {});
-    m.e_diss.create(ge, "dissipated", H5T_IEEE_F64LE, H5T_NATIVE_DOUBLE, {});
-    m.e_ext.create(ge, "external_work", H5T_IEEE_F64LE, H5T_NATIVE_DOUBLE, {});
-    m.e_removed.create(ge, "removed_by_domain", H5T_IEEE_F64LE, H5T_NATIVE_DOUBLE, {});
-    m.e_bond.create(ge, "elastic_bond", H5T_IEEE_F64LE, H5T_NATIVE_DOUBLE, {});
-    m.e_break.create(ge, "released_by_breakage", H5T_IEEE_F64LE, H5T_NATIVE_DOUBLE, {});
-    H5Gclose(ge);
+    H5Gclose(H5Gcreate2(root, "energy", H5P_DEFAULT, H5P_DEFAULT, H5P_DEFAULT));
     if (sys.has_bonds()) {
       const hsize_t nb = sys.scene().bonds.size();
       const hid_t gb = H5Gcreate2(root, "bonds", H5P_DEFAULT, H5P_DEFAULT, H5P_DEFAULT);
@@ -299,12 +339,9 @@ ResultWriter::ResultWriter(const std::string& path, const DemSystem& sys, const 
       std::vector<double> diam;
       for (const Bond& b : sys.scene().bonds) diam.push_back(b.diameter);
       write_vector_dataset(gb, "diameter", diam);
-      m.bond_active.create(gb, "active", H5T_STD_U8LE, H5T_NATIVE_UINT8, {nb});
-      m.bond_broken.create(gb, "broken", H5T_STD_U8LE, H5T_NATIVE_UINT8, {nb});
-      m.bond_force.create(gb, "force", H5T_IEEE_F64LE, H5T_NATIVE_DOUBLE, {nb, 3});
-      m.bond_moment.create(gb, "moment", H5T_IEEE_F64LE, H5T_NATIVE_DOUBLE, {nb, 3});
       H5Gclose(gb);
     }
+    for_each_series(m, sys, root, true);
     if (sys.scene().simulator.save_collisions) {
       m.collisions = true;
       const hid_t gc = H5Gcreate2(root, "collisions", H5P_DEFAULT, H5P_DEFAULT, H5P_DEFAULT);
@@ -346,25 +383,7 @@ ResultWriter::ResultWriter(Continue, const std::string& path, const DemSystem& s
       check(H5Awrite(a, H5T_NATIVE_DOUBLE, &end_time), "end_time");
       H5Aclose(a);
     }
-    m.time.open(root, "time", H5T_NATIVE_DOUBLE);
-    m.position.open(root, "particles/position", H5T_NATIVE_DOUBLE);
-    m.velocity.open(root, "particles/velocity", H5T_NATIVE_DOUBLE);
-    m.angular_velocity.open(root, "particles/angular_velocity", H5T_NATIVE_DOUBLE);
-    m.active.open(root, "particles/active", H5T_NATIVE_UINT8);
-    m.e_kin.open(root, "energy/kinetic_translational", H5T_NATIVE_DOUBLE);
-    m.e_rot.open(root, "energy/kinetic_rotational", H5T_NATIVE_DOUBLE);
-    m.e_el.open(root, "energy/elastic", H5T_NATIVE_DOUBLE);
-    m.e_diss.open(root, "energy/dissipated", H5T_NATIVE_DOUBLE);
-    m.e_ext.open(root, "energy/external_work", H5T_NATIVE_DOUBLE);
-    m.e_removed.open(root, "energy/removed_by_domain", H5T_NATIVE_DOUBLE);
-    m.e_bond.open(root, "energy/elastic_bond", H5T_NATIVE_DOUBLE);
-    m.e_break.open(root, "energy/released_by_breakage", H5T_NATIVE_DOUBLE);
-    if (sys.has_bonds()) {
-      m.bond_active.open(root, "bonds/active", H5T_NATIVE_UINT8);
-      m.bond_broken.open(root, "bonds/broken", H5T_NATIVE_UINT8);
-      m.bond_force.open(root, "bonds/force", H5T_NATIVE_DOUBLE);
-      m.bond_moment.open(root, "bonds/moment", H5T_NATIVE_DOUBLE);
-    }
+    for_each_series(m, sys, root, false);
     if (sys.scene().simulator.save_collisions) {
       m.collisions = true;
       m.c_a.open(root, "collisions/particle_a", H5T_NATIVE_INT64);

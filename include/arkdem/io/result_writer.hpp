@@ -60,9 +60,9 @@ class ResultWriter {
   const std::string& path() const { return path_; }
   std::string xdmf_path() const;
 
+  struct Impl;  // the open file and its series (io/result_writer.cpp)
+
  private:
-  void create_series(const DemSystem& sys);
-  struct Impl;
   Impl* impl_;
   std::string path_, partial_;
   std::size_t saved_ = 0;
