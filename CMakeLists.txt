@@ -51,7 +51,7 @@ target_include_directories(arkdem_lib PUBLIC
 target_link_libraries(arkdem_lib PUBLIC OpenMP::OpenMP_CXX nlohmann_json::nlohmann_json SUNDIALS::arkode SUNDIALS::nvecserial
                                   PRIVATE hdf5::hdf5 Eigen3::Eigen)
 target_include_directories(arkdem_lib PRIVATE ${SPECTRA_INCLUDE_DIR})
-target_compile_options(arkdem_lib PRIVATE -Wall -Wextra -fno-math-errno)
+target_compile_options(arkdem_lib PUBLIC -fno-math-errno -ffp-contract=off -Wno-psabi PRIVATE -Wall -Wextra)
 if(ARKDEM_NATIVE)
   target_compile_options(arkdem_lib PRIVATE -march=native)
 endif()

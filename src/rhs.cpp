@@ -4,6 +4,8 @@
 
 #include <algorithm>
 #include <cmath>
+#include <cstring>
+#include <type_traits>
 #include <limits>
 #include <numbers>
 
@@ -251,6 +253,8 @@ void DemSystem::sweep(const StateView& s, double h) {
   const int fixed_pair = table_.n_materials == 1 ? table_.lookup(0, 0) : -1;  // one material: one parameter set
   const bool want_forces = need_contact_forces_;
   const bool hist_rate = history_ && need_rate_;  // the history's rate is ARKODE's (y' of the history slots)
+  // the vector kernel needs one parameter set and one normal law; the scalar loop is its reference
+  const bool vector = uses_vector_kernel();
   ForceOutput& o = out_;
 #pragma omp parallel if (nb > 1)
   {
@@ -277,49 +281,91 @@ void DemSystem::sweep(const StateView& s, double h) {
         const std::uint32_t i = first[p], j = second[p];
         const Vec3 d = periodic ? box_.min_image(x[i] - x[j]) : x[i] - x[j];
         const double rsum = rad[i] + rad[j];
-        const bool t = (act[i] & act[j] & (bonded ? !bonded[p] : true)) && norm2(d) < rsum * rsum;
+        const bool t = act[i] & act[j] & (bonded ? !bonded[p] : true) & (norm2(d) < rsum * rsum);
         o.pair_touch[p] = t;
         ct[nc] = p;
         nc += t;
+        // an open contact's new history is zero; a closed one's is written in (2) (unconditional stores: whether
+        // a candidate touches is as good as random in a dense bed, a branch on it mispredicted)
+        if (history_) { o.pair_history[p] = {}; if (hist_rate) o.pair_rate[p] = {}; }
       }
-      if (history_)
-        for (std::uint32_t p = p0; p < p1; ++p)
-          if (!o.pair_touch[p]) { o.pair_history[p] = {}; if (hist_rate) o.pair_rate[p] = {}; }
-      // (2) The contacts.
-      const PairParams& pp0 = table_.params[fixed_pair < 0 ? 0 : fixed_pair];
-      for (std::uint32_t c = 0; c < nc; ++c) {
-        const std::uint32_t p = ct[c];
-        const std::uint32_t i = first[p], j = second[p];
-        const Vec3 d = periodic ? box_.min_image(x[i] - x[j]) : x[i] - x[j];
-        const double rsum = rad[i] + rad[j];
-        ContactGeometry g;
-        const double dist = std::sqrt(norm2(d));
-        g.n = d * (1.0 / dist);
-        g.overlap = rsum - dist;
-        g.r_eff = rad[i] * rad[j] / rsum;
-        g.m_eff = mass[i] * mass[j] / (mass[i] + mass[j]);
-        g.v_rel = v[i] - v[j];
-        if constexpr (Rot) {
-          g.arm_i = arm_of_first(rad[i], g.overlap, g.n);
-          g.arm_j = arm_of_second(rad[j], g.overlap, g.n);
-          g.v_rel += cross(w[i], g.arm_i) - cross(w[j], g.arm_j);
-          g.w_rel = w[i] - w[j];
-        }
-        g.v_n = dot(g.v_rel, g.n);
-        g.v_t = g.v_rel - g.v_n * g.n;
-        const PairParams& pp = fixed_pair >= 0 ? pp0 : table_.params[table_.lookup(mat[i], mat[j])];
-        const ContactResult r = evaluate_contact<Law, Rot>(pp, g, s.pair_hist[p], h);
+      // (2) The contacts. What one contact adds to the block's sums and to its particles, in contact order:
+      auto finish = [&](std::uint32_t p, std::uint32_t i, std::uint32_t j, const ContactResult& r, const Vec3& n,
+                        double ratio, const Vec3& v_t) {  // ratio: overlap / smaller radius
         o.pair_history[p] = r.history;
-        if (hist_rate) o.pair_rate[p] = g.v_t;
-        if (want_forces) { o.pair_fn[p] = r.f_normal; o.pair_ft[p] = std::sqrt(norm2(r.force - r.f_normal * g.n)); }
+        if (hist_rate) o.pair_rate[p] = v_t;
+        if (want_forces) { o.pair_fn[p] = r.f_normal; o.pair_ft[p] = std::sqrt(norm2(r.force - r.f_normal * n)); }
         bw.shortened += r.shortened;
         bw.elastic += r.energy; bw.slip += r.slip_loss; bw.slip_power += r.slip_power;
-        const double ratio = g.overlap / std::min(rad[i], rad[j]);
         if (ratio > bw.overlap_ratio) { bw.overlap_ratio = ratio; bw.overlap_particle = rad[i] <= rad[j] ? i : j; }
         // Particle i is this block's; j gets the reaction, directly or through the queue.
         add_push<Rot>(o, i, {r.force, r.torque_i, r.damping_force, r.damping_torque_i});
         const Push to_j{-r.force, r.torque_j, -r.damping_force, r.damping_torque_j};
         if (j < k1) add_push<Rot>(o, j, to_j); else { bw.push_to.push_back(j); bw.push.push_back(to_j); }
+      };
+      const PairParams& pp0 = table_.params[fixed_pair < 0 ? 0 : fixed_pair];
+      bool vectorised = false;
+      if constexpr (!std::is_same_v<Law, MixedNormal>) if (vector) {
+        vectorised = true;
+        // kLanes contacts at a time through the same law (arkdem/simd.hpp), in chunks of kChunk: the chunk's
+        // contacts are gathered into columns, evaluated pack by pack into result columns, and finished one by one
+        // in contact order, so the sums are the reference loop's. A short last pack repeats the chunk's last
+        // contact in its spare lanes (computed, not used).
+        constexpr int kChunk = 64;
+        enum In { DX = 0, RI = 3, RJ, MI, MJ, VI, VJ = 10, WI = 13, WJ = 16, XI = 19, NIN = 22 };
+        enum Res { F = 0, TI = 3, TJ = 6, HI = 9, FN = 12, EN, FD, TDI = 17, TDJ = 20, SL = 23, SP, SH, NN, RATIO = 29, VT,
+                   NRES = 33 };
+        alignas(64) double col[NIN][kChunk];
+        alignas(64) double res[NRES][kChunk];
+        for (std::uint32_t c0 = 0; c0 < nc; c0 += kChunk) {
+          const int m = static_cast<int>(std::min<std::uint32_t>(kChunk, nc - c0));
+          const int mp = (m + kLanes - 1) / kLanes * kLanes;
+          for (int c = 0; c < mp; ++c) {
+            const std::uint32_t p = ct[c0 + std::min(c, m - 1)];
+            const std::uint32_t i = first[p], j = second[p];
+            const Vec3 d = periodic ? box_.min_image(x[i] - x[j]) : x[i] - x[j];
+            const Vec3& hist = s.pair_hist[p];
+            col[DX][c] = d.x; col[DX + 1][c] = d.y; col[DX + 2][c] = d.z;
+            col[RI][c] = rad[i]; col[RJ][c] = rad[j]; col[MI][c] = mass[i]; col[MJ][c] = mass[j];
+            for (int k = 0; k < 3; ++k) { col[VI + k][c] = v[i][k]; col[VJ + k][c] = v[j][k]; col[XI + k][c] = hist[k]; }
+            if constexpr (Rot) for (int k = 0; k < 3; ++k) { col[WI + k][c] = w[i][k]; col[WJ + k][c] = w[j][k]; }
+          }
+          for (int q = 0; q < mp; q += kLanes) {
+            auto P = [&col, q](int k) { Pack a; std::memcpy(&a, &col[k][q], sizeof a); return a; };
+            auto V = [&P](int k) { return Vec3T<Pack>{P(k), P(k + 1), P(k + 2)}; };
+            const Vec3T<Pack> wi = Rot ? V(WI) : Vec3T<Pack>{}, wj = Rot ? V(WJ) : Vec3T<Pack>{};
+            const ContactGeometryT<Pack> g = pair_geometry<Rot>(V(DX), P(RI), P(RJ), P(MI), P(MJ), V(VI), V(VJ), wi, wj);
+            const ContactResultT<Pack> r = evaluate_contact<Law, Rot>(pp0, g, V(XI), h);
+            auto put = [&res, q](int k, const Pack& a) { std::memcpy(&res[k][q], &a, sizeof a); };
+            auto put3 = [&put](int k, const Vec3T<Pack>& a) { put(k, a.x); put(k + 1, a.y); put(k + 2, a.z); };
+            put3(F, r.force); put3(HI, r.history); put(FN, r.f_normal); put(EN, r.energy); put3(FD, r.damping_force);
+            put(SL, r.slip_loss); put(SP, r.slip_power); put(SH, select(r.shortened, splat<Pack>(1.0), Pack{}));
+            put3(NN, g.n); put3(VT, g.v_t);
+            const Pack ri = P(RI), rj = P(RJ);
+            put(RATIO, g.overlap / select(ri < rj, ri, rj));
+            if constexpr (Rot) { put3(TI, r.torque_i); put3(TJ, r.torque_j); put3(TDI, r.damping_torque_i); put3(TDJ, r.damping_torque_j); }
+          }
+          for (int c = 0; c < m; ++c) {
+            auto R3 = [&res, c](int k) { return Vec3{res[k][c], res[k + 1][c], res[k + 2][c]}; };
+            ContactResult r;
+            r.force = R3(F); r.history = R3(HI); r.f_normal = res[FN][c]; r.energy = res[EN][c];
+            r.damping_force = R3(FD); r.slip_loss = res[SL][c]; r.slip_power = res[SP][c]; r.shortened = res[SH][c] != 0;
+            if constexpr (Rot) { r.torque_i = R3(TI); r.torque_j = R3(TJ); r.damping_torque_i = R3(TDI); r.damping_torque_j = R3(TDJ); }
+            const std::uint32_t p = ct[c0 + c];
+            finish(p, first[p], second[p], r, R3(NN), res[RATIO][c], R3(VT));
+          }
+        }
+      }
+      if (!vectorised) {
+        for (std::uint32_t c = 0; c < nc; ++c) {
+          const std::uint32_t p = ct[c];
+          const std::uint32_t i = first[p], j = second[p];
+          const Vec3 d = periodic ? box_.min_image(x[i] - x[j]) : x[i] - x[j];
+          const ContactGeometry g = pair_geometry<Rot>(d, rad[i], rad[j], mass[i], mass[j], v[i], v[j],
+                                                       Rot ? w[i] : Vec3{}, Rot ? w[j] : Vec3{});
+          const PairParams& pp = fixed_pair >= 0 ? pp0 : table_.params[table_.lookup(mat[i], mat[j])];
+          finish(p, i, j, evaluate_contact<Law, Rot>(pp, g, s.pair_hist[p], h), g.n, g.overlap / std::min(rad[i], rad[j]), g.v_t);
+        }
       }
       bw.touching_pairs = nc;
       bw.touching = nc;

@@ -161,6 +161,12 @@ class DemSystem {
   // Per-contact normal and tangential forces in ForceOutput (pair_fn, ...), for collision saving.
   void request_contact_forces();
   bool contact_forces_requested() const { return need_contact_forces_; }
+  // The particle contacts one by one (true) instead of kLanes at a time through the vectorised kernel (the
+  // default where the scene has one material and one normal law): the reference the fast path is tested against.
+  void use_reference_kernel(bool on) { reference_kernel_ = on; }
+  bool uses_vector_kernel() const {
+    return !reference_kernel_ && !mixed_models_ && table_.n_materials == 1 && table_.lookup(0, 0) >= 0;
+  }
   // Deactivates particles whose centre left the simulation domain; returns how many did.
   std::size_t apply_domain();
 
@@ -217,6 +223,7 @@ class DemSystem {
   double released_ = 0;                // elastic energy of bonds when they broke
   bool need_rate_ = false;
   bool need_contact_forces_ = false;
+  bool reference_kernel_ = false;
   const BlockPass* after_ = nullptr;  // during compute_forces(h, after) only
   std::vector<std::uint32_t> loaded_;  // particles with an applied force, ascending
   std::vector<Vec3> loaded_force_;     // their forces

@@ -20,32 +20,36 @@ struct MixedNormal {
   }
 };
 
-struct ContactResult {
-  Vec3 force;       // on i (j gets -force)
-  Vec3 torque_i, torque_j;
-  Vec3 history;     // new tangential history
-  double f_normal;  // total normal force (elastic + damping)
-  double energy;    // elastic (normal + tangential spring)
-  Vec3 damping_force;        // dissipative part of `force` (viscous), on i
-  Vec3 damping_torque_i, damping_torque_j;  // dissipative torques (tangential damping, rolling resistance)
-  double slip_loss;          // J, this evaluation (history advanced over h)
-  double slip_power;         // W, frictional dissipation rate while sliding (RK formulation, h = 0)
-  bool shortened;            // the Coulomb limit shortened the spring
+template <class T>
+struct ContactResultT {
+  Vec3T<T> force;       // on i (j gets -force)
+  Vec3T<T> torque_i, torque_j;
+  Vec3T<T> history;     // new tangential history
+  T f_normal;           // total normal force (elastic + damping)
+  T energy;             // elastic (normal + tangential spring)
+  Vec3T<T> damping_force;                      // dissipative part of `force` (viscous), on i
+  Vec3T<T> damping_torque_i, damping_torque_j;  // dissipative torques (tangential damping, rolling resistance)
+  T slip_loss;          // J, this evaluation (history advanced over h)
+  T slip_power;         // W, frictional dissipation rate while sliding (RK formulation, h = 0)
+  Mask<T> shortened;    // the Coulomb limit shortened the spring
 };
+using ContactResult = ContactResultT<double>;
 
-template <class NormalLaw, bool Rotation>
-[[gnu::always_inline]] inline ContactResult evaluate_contact(const PairParams& p, const ContactGeometry& g, const Vec3& xi_old, double h) {
-  ContactResult r{};
-  const NormalResult nr = NormalLaw::eval(p, g.overlap, g.r_eff);
-  double f_damp = damping_force(p.gamma, g.m_eff, nr.stiffness, g.v_n);
-  if (p.tensile_cutoff && nr.force + f_damp < 0) f_damp = -nr.force;  // never pull
+// T = double: one contact; T = Pack: kLanes contacts, each lane exactly as the scalar evaluation.
+template <class NormalLaw, bool Rotation, class T>
+[[gnu::always_inline]] inline ContactResultT<T> evaluate_contact(const PairParams& p, const ContactGeometryT<T>& g,
+                                                                 const Vec3T<T>& xi_old, double h) {
+  ContactResultT<T> r{};
+  const NormalResultT<T> nr = NormalLaw::eval(p, g.overlap, g.r_eff);
+  T f_damp = damping_force(p.gamma, g.m_eff, nr.stiffness, g.v_n);
+  if (p.tensile_cutoff) f_damp = select(nr.force + f_damp < 0, -nr.force, f_damp);  // never pull
   r.f_normal = nr.force + f_damp;
   r.force = r.f_normal * g.n;
   r.energy = nr.energy;
   r.damping_force = f_damp * g.n;
   if constexpr (Rotation) {
     if (p.tangential()) {
-      const TangentialResult t = tangential_force(g, xi_old, h, nr.k_t, p.gamma, p.mu_s, r.f_normal);
+      const TangentialResultT<T> t = tangential_force(g, xi_old, h, nr.k_t, p.gamma, p.mu_s, r.f_normal);
       r.force += t.force;
       r.history = t.history;
       r.energy += t.energy;
@@ -59,7 +63,7 @@ template <class NormalLaw, bool Rotation>
       r.damping_torque_j = cross(g.arm_j, -t.damping_force);
     }
     if (p.mu_r > 0) {
-      const Vec3 m = rolling_torque(g, p.mu_r, r.f_normal);
+      const Vec3T<T> m = rolling_torque(g, p.mu_r, r.f_normal);
       r.torque_i += m;
       r.torque_j -= m;
       r.damping_torque_i += m;
@@ -67,6 +71,14 @@ template <class NormalLaw, bool Rotation>
     }
   }
   return r;
+}
+
+// Lane l of a Pack result or geometry, as the scalar one.
+inline Vec3 lane(const Vec3T<Pack>& a, int l) { return {a.x[l], a.y[l], a.z[l]}; }
+inline ContactResult lane(const ContactResultT<Pack>& r, int l) {
+  return {lane(r.force, l), lane(r.torque_i, l), lane(r.torque_j, l), lane(r.history, l), r.f_normal[l], r.energy[l],
+          lane(r.damping_force, l), lane(r.damping_torque_i, l), lane(r.damping_torque_j, l), r.slip_loss[l],
+          r.slip_power[l], r.shortened[l] != 0};
 }
 
 }  // namespace arkdem

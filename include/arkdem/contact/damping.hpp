@@ -12,11 +12,13 @@
 #include <cmath>
 
 #include "arkdem/scene.hpp"
+#include "arkdem/vec3.hpp"
 
 namespace arkdem {
 
-inline double damping_force(double gamma, double m_eff, double stiffness, double velocity) {
-  return -gamma * std::sqrt(m_eff * stiffness) * velocity;
+template <class T>
+inline T damping_force(double gamma, T m_eff, T stiffness, T velocity) {
+  return -gamma * vsqrt(m_eff * stiffness) * velocity;
 }
 
 // Linear spring-dashpot without cut-off: gamma = 2 zeta (exact).

@@ -6,19 +6,45 @@
 namespace arkdem {
 
 // Arms from each centre to the contact point, which lies at the middle of the overlap: n points from j to i.
-inline Vec3 arm_of_first(double r_i, double overlap, const Vec3& n) { return -(r_i - 0.5 * overlap) * n; }
-inline Vec3 arm_of_second(double r_j, double overlap, const Vec3& n) { return (r_j - 0.5 * overlap) * n; }
+template <class T> inline Vec3T<T> arm_of_first(T r_i, T overlap, const Vec3T<T>& n) { return -(r_i - 0.5 * overlap) * n; }
+template <class T> inline Vec3T<T> arm_of_second(T r_j, T overlap, const Vec3T<T>& n) { return (r_j - 0.5 * overlap) * n; }
 
-struct ContactGeometry {
-  Vec3 n;           // unit normal, from j to i
-  double overlap;   // > 0 when touching
-  double r_eff;     // R* = Ri Rj / (Ri + Rj); Ri for a wall
-  double m_eff;     // m* likewise
-  Vec3 arm_i, arm_j;  // from each centre to the contact point (zero for a wall's arm)
-  Vec3 v_rel;       // velocity of i relative to j at the contact point
-  double v_n;       // v_rel . n  (< 0 approaching)
-  Vec3 v_t;         // tangential part of v_rel
-  Vec3 w_rel;       // angular velocity of i relative to j (rolling)
+template <class T>
+struct ContactGeometryT {
+  Vec3T<T> n;       // unit normal, from j to i
+  T overlap;        // > 0 when touching
+  T r_eff;          // R* = Ri Rj / (Ri + Rj); Ri for a wall
+  T m_eff;          // m* likewise
+  Vec3T<T> arm_i, arm_j;  // from each centre to the contact point (zero for a wall's arm)
+  Vec3T<T> v_rel;   // velocity of i relative to j at the contact point
+  T v_n;            // v_rel . n  (< 0 approaching)
+  Vec3T<T> v_t;     // tangential part of v_rel
+  Vec3T<T> w_rel;   // angular velocity of i relative to j (rolling)
 };
+using ContactGeometry = ContactGeometryT<double>;
+
+// The geometry of two touching spheres from d = x_i - x_j (minimum image), radii, masses and velocities; w_i, w_j
+// only read with rotation. The one place where a particle pair's contact geometry is formed.
+template <bool Rot, class T>
+inline ContactGeometryT<T> pair_geometry(const Vec3T<T>& d, T r_i, T r_j, T m_i, T m_j, const Vec3T<T>& v_i,
+                                         const Vec3T<T>& v_j, const Vec3T<T>& w_i, const Vec3T<T>& w_j) {
+  ContactGeometryT<T> g;
+  const T rsum = r_i + r_j;
+  const T dist = vsqrt(norm2(d));
+  g.n = d * (1.0 / dist);
+  g.overlap = rsum - dist;
+  g.r_eff = r_i * r_j / rsum;
+  g.m_eff = m_i * m_j / (m_i + m_j);
+  g.v_rel = v_i - v_j;
+  if constexpr (Rot) {
+    g.arm_i = arm_of_first(r_i, g.overlap, g.n);
+    g.arm_j = arm_of_second(r_j, g.overlap, g.n);
+    g.v_rel += cross(w_i, g.arm_i) - cross(w_j, g.arm_j);
+    g.w_rel = w_i - w_j;
+  }
+  g.v_n = dot(g.v_rel, g.n);
+  g.v_t = g.v_rel - g.v_n * g.n;
+  return g;
+}
 
 }  // namespace arkdem

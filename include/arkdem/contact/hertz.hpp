@@ -4,20 +4,24 @@
 #include <cmath>
 
 #include "arkdem/contact/pair_params.hpp"
+#include "arkdem/vec3.hpp"
 
 namespace arkdem {
 
-struct NormalResult {
-  double force;      // elastic, repulsive > 0
-  double stiffness;  // K_n used by the damping law
-  double energy;     // elastic energy stored
-  double k_t;        // tangential spring stiffness at this overlap
+template <class T>
+struct NormalResultT {
+  T force;      // elastic, repulsive > 0
+  T stiffness;  // K_n used by the damping law
+  T energy;     // elastic energy stored
+  T k_t;        // tangential spring stiffness at this overlap
 };
+using NormalResult = NormalResultT<double>;
 
 struct HertzNormal {
-  static NormalResult eval(const PairParams& p, double overlap, double r_eff) {
-    const double a = std::sqrt(r_eff * overlap);  // contact radius
-    const double kn = 2.0 * p.e_star * a;
+  template <class T>
+  static NormalResultT<T> eval(const PairParams& p, T overlap, T r_eff) {
+    const T a = vsqrt(r_eff * overlap);  // contact radius
+    const T kn = 2.0 * p.e_star * a;
     return {kn * overlap * (2.0 / 3.0), kn, kn * overlap * overlap * (4.0 / 15.0), 8.0 * p.g_star * a};
   }
 };

@@ -5,8 +5,9 @@
 namespace arkdem {
 
 struct LinearNormal {
-  static NormalResult eval(const PairParams& p, double overlap, double /*r_eff*/) {
-    return {p.kn * overlap, p.kn, 0.5 * p.kn * overlap * overlap, p.kt};
+  template <class T>
+  static NormalResultT<T> eval(const PairParams& p, T overlap, T /*r_eff*/) {
+    return {p.kn * overlap, splat<T>(p.kn), 0.5 * p.kn * overlap * overlap, splat<T>(p.kt)};
   }
 };
 

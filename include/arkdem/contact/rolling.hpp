@@ -8,10 +8,12 @@
 
 namespace arkdem {
 
-inline Vec3 rolling_torque(const ContactGeometry& g, double mu_r, double f_normal) {
-  const double w = norm(g.w_rel);
-  if (mu_r <= 0 || w <= 0 || f_normal <= 0) return {};
-  return (-mu_r * f_normal * g.r_eff / w) * g.w_rel;
+template <class T>
+inline Vec3T<T> rolling_torque(const ContactGeometryT<T>& g, double mu_r, T f_normal) {
+  if (mu_r <= 0) return {};
+  const T w = norm(g.w_rel);
+  const T s = select((w > 0) & (f_normal > 0), -mu_r * f_normal * g.r_eff / w, T{});  // no spin or no load: none
+  return s * g.w_rel;
 }
 
 }  // namespace arkdem

@@ -13,40 +13,39 @@
 
 namespace arkdem {
 
-struct TangentialResult {
-  Vec3 force;
-  Vec3 history;        // new history (to commit)
-  double energy;       // 1/2 k_t |xi'|^2
-  double slip_loss;    // energy removed by the Coulomb limit in this evaluation
-  Vec3 damping_force;    // the viscous part of `force` (what it holds beyond the spring)
-  double slip_power;     // rate of frictional dissipation while sliding, -(spring force) . v_t (0 while sticking)
-  bool shortened;        // the Coulomb limit shortened the spring in this evaluation
+template <class T>
+struct TangentialResultT {
+  Vec3T<T> force;
+  Vec3T<T> history;        // new history (to commit)
+  T energy;                // 1/2 k_t |xi'|^2
+  T slip_loss;             // energy removed by the Coulomb limit in this evaluation
+  Vec3T<T> damping_force;  // the viscous part of `force` (what it holds beyond the spring)
+  T slip_power;            // rate of frictional dissipation while sliding, -(spring force) . v_t (0 while sticking)
+  Mask<T> shortened;       // the Coulomb limit shortened the spring in this evaluation
 };
+using TangentialResult = TangentialResultT<double>;
 
-inline TangentialResult tangential_force(const ContactGeometry& g, const Vec3& xi_old, double h, double k_t,
-                                         double gamma, double mu, double f_normal) {
-  TangentialResult r{};
+template <class T>
+inline TangentialResultT<T> tangential_force(const ContactGeometryT<T>& g, const Vec3T<T>& xi_old, double h, T k_t,
+                                             double gamma, double mu, T f_normal) {
+  TangentialResultT<T> r{};
   // Rotate the history into the current tangent plane, keeping its length.
-  Vec3 xi = rotate_into_plane(xi_old, g.n);
-  const Vec3 xi_rot = xi, dx = g.v_t * h;
+  Vec3T<T> xi = rotate_into_plane(xi_old, g.n);
+  const Vec3T<T> xi_rot = xi, dx = g.v_t * h;
   xi += dx;
-  const Vec3 f_damp = -gamma * std::sqrt(g.m_eff * k_t) * g.v_t;
-  Vec3 f = -k_t * xi + f_damp;
-  const double limit = mu * (f_normal > 0 ? f_normal : 0.0);
-  const double fmag = norm(f);
-  Vec3 f_visc = f_damp;
-  bool sliding = false, shortened = false;
-  if (fmag > limit) {
-    sliding = true;
-    // Gross sliding: the total force is the Coulomb force. The spring keeps its trial extension unless that
-    // alone exceeds the limit, then it is shortened to the limit; whatever the force holds beyond the spring
-    // is viscous. So the spring never stores more than 1/2 limit^2 / k_t, nor more than the relative
-    // displacement put into it, and the cap cannot create energy.
-    f *= (fmag > 0 ? limit / fmag : 0.0);
-    const double spring = k_t * std::sqrt(norm2(xi));
-    if (spring > limit) { xi *= limit / spring; shortened = true; }
-    f_visc = f + k_t * xi;
-  }
+  const Vec3T<T> f_damp = -gamma * vsqrt(g.m_eff * k_t) * g.v_t;
+  Vec3T<T> f = -k_t * xi + f_damp;
+  const T limit = mu * select(f_normal > 0, f_normal, T{});
+  const T fmag = norm(f);
+  // Gross sliding (|f| > limit): the total force is the Coulomb force. The spring keeps its trial extension unless
+  // that alone exceeds the limit, then it is shortened to the limit; whatever the force holds beyond the spring is
+  // viscous. So the spring never stores more than 1/2 limit^2 / k_t, nor more than the relative displacement put
+  // into it, and the cap cannot create energy. (Written with selects: every lane of a Pack runs the same code.)
+  const auto sliding = fmag > limit;
+  f = select(sliding, f * select(fmag > 0, limit / fmag, T{}), f);
+  const T spring = k_t * vsqrt(norm2(xi));
+  const auto shortened = sliding & (spring > limit);
+  xi = select(shortened, xi * (limit / spring), xi);
   r.force = f;
   r.history = xi;
   r.energy = 0.5 * k_t * norm2(xi);
@@ -54,8 +53,8 @@ inline TangentialResult tangential_force(const ContactGeometry& g, const Vec3& x
   // the new spring force, W = 1/2 k (xi_rot + xi') . dx, minus the change of stored energy: zero while sticking,
   // F dx while sliding at the limit, and the stored energy released when the limit drops.
   r.slip_loss = 0.5 * k_t * dot(xi_rot + xi, dx) - (r.energy - 0.5 * k_t * norm2(xi_rot));
-  r.damping_force = f_visc;
-  r.slip_power = sliding ? dot(k_t * xi, g.v_t) : 0.0;
+  r.damping_force = select(sliding, f + k_t * xi, f_damp);
+  r.slip_power = select(sliding, dot(k_t * xi, g.v_t), T{});
   r.shortened = shortened;
   return r;
 }

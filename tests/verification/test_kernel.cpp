@@ -1,0 +1,115 @@
+// The vectorised contact kernel (kLanes contacts per pack, include/arkdem/simd.hpp) against the reference loop (one
+// contact at a time through the same law): every lane computes what the scalar code computes and the results are
+// added in the same contact order, so the two sweeps must agree bitwise, evaluation after evaluation, on every
+// output a run uses (forces, torques, their dissipative parts, histories, their rates, contact forces, totals).
+#include <gtest/gtest.h>
+
+#include <cstring>
+#include <string>
+
+#include "arkdem/simulator.hpp"
+#include "support/scenes.hpp"
+
+using namespace arkdem;
+using namespace arkdem::test;
+
+namespace {
+
+template <class T>
+bool same_bits(const std::vector<T>& a, const std::vector<T>& b) {
+  return a.size() == b.size() && (a.empty() || std::memcmp(a.data(), b.data(), a.size() * sizeof(T)) == 0);
+}
+
+// A polydisperse gas of `n` particles (two lattices of different radii), randomly moving, under gravity on a floor.
+json gas(const json& interactions, const std::string& integrator, bool periodic) {
+  json gen1{{"type", "lattice"}, {"packing", "fcc"}, {"counts", {6, 6, 6}}, {"spacing", 1.99e-3},
+            {"origin", {1.1e-3, 1.1e-3, 1.1e-3}}, {"radius", 1e-3}, {"material", "m"},
+            {"random_velocity", {{"amplitude", 0.4}, {"seed", 5}}}};
+  json gen2 = gen1;
+  gen2["radius"] = 0.7e-3;
+  gen2["origin"] = {1.1e-3, 1.1e-3, 20e-3};  // above the first lattice (6 fcc cells of 2.81 mm)
+  gen2["random_velocity"]["seed"] = 6;
+  json j{{"materials", {material("m", 2500, 1e7, 0.3)}},
+         {"interactions", interactions},
+         {"generators", {gen1, gen2}},
+         {"walls", {floor_wall(), {{"type", "plane"}, {"point", {0, 0, 0}}, {"normal", {1, 0, 0.2}}}}},
+         {"simulator", simulator(0, 1e-3, 1e-3, {0, 0, -9.81})}};
+  j["simulator"]["simulation_step"] = {{"fraction_of_recommended", 0.2}};
+  j["simulator"]["end_time"] = 200 * 0.2 * 8.6543e-5 * 0.7;  // about 200 steps
+  j["simulator"]["integrator"] = integrator;
+  if (periodic) {
+    j["simulator"]["simulation_domain"] = {{"min", {0, 0, -1e-3}}, {"max", {17e-3, 17e-3, 0.1}},
+                                           {"periodic", {true, true, false}}};
+    j["walls"] = json::array({floor_wall()});
+  }
+  return j;
+}
+
+// Runs the scene twice, vector kernel and reference loop, comparing the last evaluation's outputs after every step.
+void expect_kernels_agree(const json& scene) {
+  Simulator fast(make_scene(scene)), ref(make_scene(scene));
+  ref.system().use_reference_kernel(true);
+  ASSERT_TRUE(fast.system().uses_vector_kernel());
+  ASSERT_FALSE(ref.system().uses_vector_kernel());
+  std::size_t steps = 0, most = 0;
+  while (!fast.finished()) {
+    const auto bad_fast = fast.step(), bad_ref = ref.step();
+    ASSERT_FALSE(bad_fast) << bad_fast->message();
+    ASSERT_FALSE(bad_ref) << bad_ref->message();
+    const ForceOutput& a = fast.system().forces();
+    const ForceOutput& b = ref.system().forces();
+    ASSERT_TRUE(same_bits(a.force, b.force)) << "step " << steps;
+    ASSERT_TRUE(same_bits(a.torque, b.torque)) << "step " << steps;
+    ASSERT_TRUE(same_bits(a.damping_force, b.damping_force)) << "step " << steps;
+    ASSERT_TRUE(same_bits(a.damping_torque, b.damping_torque)) << "step " << steps;
+    ASSERT_TRUE(same_bits(fast.system().pair_history(), ref.system().pair_history())) << "step " << steps;
+    ASSERT_TRUE(same_bits(a.pair_rate, b.pair_rate)) << "step " << steps;
+    ASSERT_TRUE(same_bits(a.pair_fn, b.pair_fn)) << "step " << steps;
+    ASSERT_TRUE(same_bits(a.pair_ft, b.pair_ft)) << "step " << steps;
+    ASSERT_EQ(a.elastic, b.elastic);
+    ASSERT_EQ(a.slip, b.slip);
+    ASSERT_EQ(a.power, b.power);
+    ASSERT_EQ(a.max_overlap_ratio, b.max_overlap_ratio);
+    ASSERT_EQ(a.max_overlap_particle, b.max_overlap_particle);
+    ASSERT_EQ(a.touching, b.touching);
+    ASSERT_EQ(a.shortened, b.shortened);
+    most = std::max(most, a.touching_pairs);
+    ++steps;
+  }
+  EXPECT_GT(steps, 100u);
+  EXPECT_GT(most, 200u);  // many packs, short last packs included
+  EXPECT_TRUE(same_bits(fast.system().state().x, ref.system().state().x));
+  EXPECT_TRUE(same_bits(fast.system().state().v, ref.system().state().v));
+  EXPECT_EQ(fast.system().energies().dissipated, ref.system().energies().dissipated);
+}
+
+}  // namespace
+
+TEST(VectorKernel, HertzMindlinFrictionRollingWallsIsTheReferenceBitwise) {
+  expect_kernels_agree(gas({hertz("m", "m", 0.5, 0.5, 0.05), hertz("m", "rigid", 0.5, 0.5, 0.05)}, "verlet", false));
+}
+
+TEST(VectorKernel, FrictionlessHertzIsTheReferenceBitwise) {  // no rotation: x and v only
+  expect_kernels_agree(gas({hertz("m", "m", 0.3), hertz("m", "rigid", 0.3)}, "verlet", false));
+}
+
+TEST(VectorKernel, LinearWithCutoffPeriodicIsTheReferenceBitwise) {
+  json pp = linear("m", "m", 2e3, 1e3, 0.4, 0.3);
+  pp["tensile_cutoff"] = true;
+  expect_kernels_agree(gas({pp, linear("m", "rigid", 2e3, 1e3, 0.4, 0.3)}, "verlet", true));
+}
+
+TEST(VectorKernel, RungeKuttaStagesAreTheReferenceBitwise) {  // h = 0 evaluations, history rates, dissipation rate
+  expect_kernels_agree(gas({hertz("m", "m", 0.5, 0.5, 0.05), hertz("m", "rigid", 0.5, 0.5, 0.05)}, "arkode:RK4", false));
+}
+
+TEST(VectorKernel, TwoMaterialsUseTheReferenceLoop) {
+  json j = gas({hertz("m", "m", 0.5, 0.5), hertz("m", "rigid", 0.5, 0.5)}, "verlet", false);
+  j["materials"].push_back(material("q", 2000, 2e7, 0.25));
+  j["interactions"].push_back(hertz("q", "q", 0.5, 0.5));
+  j["interactions"].push_back(hertz("m", "q", 0.5, 0.5));
+  j["interactions"].push_back(hertz("q", "rigid", 0.5, 0.5));
+  j["generators"][1]["material"] = "q";
+  Simulator s(make_scene(j));
+  EXPECT_FALSE(s.system().uses_vector_kernel());
+}
