@@ -230,6 +230,51 @@ inline void add_push(ForceOutput& o, std::uint32_t k, const Push& c) {
   o.damping_force[k] += c.fd;
   if constexpr (Rot) { o.torque[k] += c.t; o.damping_torque[k] += c.td; }
 }
+// The vectorised contact kernel: columns of gathered contacts in, columns of results out (one contact per column
+// entry), a pack of lanes_of<P> contacts per law evaluation. kChunk contacts per call.
+constexpr int kChunk = 64;
+enum Column { DX = 0, RI = 3, RJ, MI, MJ, VI, VJ = 10, WI = 13, WJ = 16, XI = 19, NCOL = 22 };
+enum Result { F = 0, TI = 3, TJ = 6, HI = 9, FN = 12, EN, FD, TDI = 17, TDJ = 20, SL = 23, SP, SH, NN, RATIO = 29, VT,
+              NRES = 33 };
+using Columns = double[NCOL][kChunk];
+using Results = double[NRES][kChunk];
+
+template <class Law, bool Rot, PackType P>
+[[gnu::always_inline]] inline void evaluate_columns(const PairParams& pp, const Columns& col, Results& res, int count,
+                                                    double h) {
+  for (int q = 0; q < count; q += lanes_of<P>) {
+    auto in = [&col, q](int k) { P a; std::memcpy(&a, &col[k][q], sizeof a); return a; };
+    auto in3 = [&in](int k) { return Vec3T<P>{in(k), in(k + 1), in(k + 2)}; };
+    const Vec3T<P> wi = Rot ? in3(WI) : Vec3T<P>{}, wj = Rot ? in3(WJ) : Vec3T<P>{};
+    const ContactGeometryT<P> g = pair_geometry<Rot>(in3(DX), in(RI), in(RJ), in(MI), in(MJ), in3(VI), in3(VJ), wi, wj);
+    const ContactResultT<P> r = evaluate_contact<Law, Rot>(pp, g, in3(XI), h);
+    auto out = [&res, q](int k, const P& a) { std::memcpy(&res[k][q], &a, sizeof a); };
+    auto out3 = [&out](int k, const Vec3T<P>& a) { out(k, a.x); out(k + 1, a.y); out(k + 2, a.z); };
+    out3(F, r.force); out3(HI, r.history); out(FN, r.f_normal); out(EN, r.energy); out3(FD, r.damping_force);
+    out(SL, r.slip_loss); out(SP, r.slip_power); out(SH, select(r.shortened, splat<P>(1.0), P{}));
+    out3(NN, g.n); out3(VT, g.v_t);
+    const P ri = in(RI), rj = in(RJ);
+    out(RATIO, g.overlap / select(ri < rj, ri, rj));  // overlap / smaller radius, as std::min picks it
+    if constexpr (Rot) { out3(TI, r.torque_i); out3(TJ, r.torque_j); out3(TDI, r.damping_torque_i); out3(TDJ, r.damping_torque_j); }
+  }
+}
+
+// The build's own width (SSE2 pairs on a portable build), and four lanes in an AVX2 function that a portable build
+// calls when the processor has AVX2 (the same results: lanes compute what the scalar code computes).
+template <class Law, bool Rot>
+void columns_native(const PairParams& pp, const Columns& col, Results& res, int count, double h) {
+  evaluate_columns<Law, Rot, NativePack>(pp, col, res, count, h);
+}
+template <class Law, bool Rot>
+[[gnu::target("avx2")]] void columns_avx2(const PairParams& pp, const Columns& col, Results& res, int count, double h) {
+  evaluate_columns<Law, Rot, Pack4>(pp, col, res, count, h);
+}
+// Whether this build runs 4-lane AVX2 code (false on a build whose own width is already 4 or 8).
+bool dispatch_avx2() {
+  static const bool yes = lanes_of<NativePack> < 4 && __builtin_cpu_supports("avx2");
+  return yes;
+}
+
 inline bool finite3(const Vec3& a) { return std::isfinite(a.x) && std::isfinite(a.y) && std::isfinite(a.z); }
 }  // namespace
 
@@ -307,19 +352,16 @@ void DemSystem::sweep(const StateView& s, double h) {
       bool vectorised = false;
       if constexpr (!std::is_same_v<Law, MixedNormal>) if (vector) {
         vectorised = true;
-        // kLanes contacts at a time through the same law (arkdem/simd.hpp), in chunks of kChunk: the chunk's
-        // contacts are gathered into columns, evaluated pack by pack into result columns, and finished one by one
-        // in contact order, so the sums are the reference loop's. A short last pack repeats the chunk's last
-        // contact in its spare lanes (computed, not used).
-        constexpr int kChunk = 64;
-        enum In { DX = 0, RI = 3, RJ, MI, MJ, VI, VJ = 10, WI = 13, WJ = 16, XI = 19, NIN = 22 };
-        enum Res { F = 0, TI = 3, TJ = 6, HI = 9, FN = 12, EN, FD, TDI = 17, TDJ = 20, SL = 23, SP, SH, NN, RATIO = 29, VT,
-                   NRES = 33 };
-        alignas(64) double col[NIN][kChunk];
-        alignas(64) double res[NRES][kChunk];
+        // Packs of contacts through the same law (arkdem/simd.hpp), kChunk contacts at a time: gathered into
+        // columns, evaluated into result columns, and finished one by one in contact order, so the sums are the
+        // reference loop's. The chunk is padded to a multiple of 8 with copies of its last contact (computed, not
+        // used).
+        alignas(64) Columns col;
+        alignas(64) Results res;
+        auto columns = dispatch_avx2() && !build_width_only_ ? &columns_avx2<Law, Rot> : &columns_native<Law, Rot>;
         for (std::uint32_t c0 = 0; c0 < nc; c0 += kChunk) {
           const int m = static_cast<int>(std::min<std::uint32_t>(kChunk, nc - c0));
-          const int mp = (m + kLanes - 1) / kLanes * kLanes;
+          const int mp = (m + 7) / 8 * 8;
           for (int c = 0; c < mp; ++c) {
             const std::uint32_t p = ct[c0 + std::min(c, m - 1)];
             const std::uint32_t i = first[p], j = second[p];
@@ -330,21 +372,7 @@ void DemSystem::sweep(const StateView& s, double h) {
             for (int k = 0; k < 3; ++k) { col[VI + k][c] = v[i][k]; col[VJ + k][c] = v[j][k]; col[XI + k][c] = hist[k]; }
             if constexpr (Rot) for (int k = 0; k < 3; ++k) { col[WI + k][c] = w[i][k]; col[WJ + k][c] = w[j][k]; }
           }
-          for (int q = 0; q < mp; q += kLanes) {
-            auto P = [&col, q](int k) { Pack a; std::memcpy(&a, &col[k][q], sizeof a); return a; };
-            auto V = [&P](int k) { return Vec3T<Pack>{P(k), P(k + 1), P(k + 2)}; };
-            const Vec3T<Pack> wi = Rot ? V(WI) : Vec3T<Pack>{}, wj = Rot ? V(WJ) : Vec3T<Pack>{};
-            const ContactGeometryT<Pack> g = pair_geometry<Rot>(V(DX), P(RI), P(RJ), P(MI), P(MJ), V(VI), V(VJ), wi, wj);
-            const ContactResultT<Pack> r = evaluate_contact<Law, Rot>(pp0, g, V(XI), h);
-            auto put = [&res, q](int k, const Pack& a) { std::memcpy(&res[k][q], &a, sizeof a); };
-            auto put3 = [&put](int k, const Vec3T<Pack>& a) { put(k, a.x); put(k + 1, a.y); put(k + 2, a.z); };
-            put3(F, r.force); put3(HI, r.history); put(FN, r.f_normal); put(EN, r.energy); put3(FD, r.damping_force);
-            put(SL, r.slip_loss); put(SP, r.slip_power); put(SH, select(r.shortened, splat<Pack>(1.0), Pack{}));
-            put3(NN, g.n); put3(VT, g.v_t);
-            const Pack ri = P(RI), rj = P(RJ);
-            put(RATIO, g.overlap / select(ri < rj, ri, rj));
-            if constexpr (Rot) { put3(TI, r.torque_i); put3(TJ, r.torque_j); put3(TDI, r.damping_torque_i); put3(TDJ, r.damping_torque_j); }
-          }
+          columns(pp0, col, res, mp, h);
           for (int c = 0; c < m; ++c) {
             auto R3 = [&res, c](int k) { return Vec3{res[k][c], res[k + 1][c], res[k + 2][c]}; };
             ContactResult r;
@@ -452,6 +480,11 @@ void DemSystem::sweep(const StateView& s, double h) {
     if (bw.overlap_ratio > o.max_overlap_ratio) { o.max_overlap_ratio = bw.overlap_ratio; o.max_overlap_particle = bw.overlap_particle; }
     if (o.nonfinite_particle < 0) o.nonfinite_particle = bw.nonfinite;
   }
+}
+
+int DemSystem::kernel_lanes() const {
+  if (!uses_vector_kernel()) return 1;
+  return dispatch_avx2() && !build_width_only_ ? 4 : lanes_of<NativePack>;
 }
 
 StateView DemSystem::view() const {

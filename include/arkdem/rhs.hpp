@@ -161,12 +161,16 @@ class DemSystem {
   // Per-contact normal and tangential forces in ForceOutput (pair_fn, ...), for collision saving.
   void request_contact_forces();
   bool contact_forces_requested() const { return need_contact_forces_; }
-  // The particle contacts one by one (true) instead of kLanes at a time through the vectorised kernel (the
+  // The particle contacts one by one (true) instead of a pack at a time through the vectorised kernel (the
   // default where the scene has one material and one normal law): the reference the fast path is tested against.
   void use_reference_kernel(bool on) { reference_kernel_ = on; }
   bool uses_vector_kernel() const {
     return !reference_kernel_ && !mixed_models_ && table_.n_materials == 1 && table_.lookup(0, 0) >= 0;
   }
+  // The vector kernel at the build's own register width only (a portable build otherwise runs 4-lane AVX2 code where
+  // the processor has it), so that tests can compare every width the machine can run.
+  void use_build_width_kernel(bool on) { build_width_only_ = on; }
+  int kernel_lanes() const;  // contacts per law evaluation in the sweep: 1 (reference loop), 2, 4 or 8
   // Deactivates particles whose centre left the simulation domain; returns how many did.
   std::size_t apply_domain();
 
@@ -224,6 +228,7 @@ class DemSystem {
   bool need_rate_ = false;
   bool need_contact_forces_ = false;
   bool reference_kernel_ = false;
+  bool build_width_only_ = false;
   const BlockPass* after_ = nullptr;  // during compute_forces(h, after) only
   std::vector<std::uint32_t> loaded_;  // particles with an applied force, ascending
   std::vector<Vec3> loaded_force_;     // their forces

@@ -1,38 +1,46 @@
-// The two number types the contact laws are written for: double (one contact) and Pack (kLanes contacts at once,
-// a GCC vector extension: one SSE2 register on a portable build, an AVX or AVX-512 one with -march=native). A law written once
-// as a template over T runs on either; branches become select() so that every lane follows the same instructions.
-// Each lane computes exactly what the scalar code computes (IEEE operations lane by lane; the library is compiled
-// with -ffp-contract=off so neither path fuses multiply-adds), so the vector sweep is bitwise the reference sweep.
+// The number types the contact laws are written for: double (one contact) and packs of 2, 4 or 8 doubles (as many
+// contacts at once, GCC vector extensions: one SSE2, AVX or AVX-512 register). A law written once as a template over
+// T runs on any of them; branches become select() so that every lane follows the same instructions. Each lane
+// computes exactly what the scalar code computes (IEEE operations lane by lane; the library is compiled with
+// -ffp-contract=off so that no path fuses multiply-adds), so a vectorised sweep is bitwise the reference sweep, for
+// every pack width.
 #pragma once
 #include <cmath>
+#include <type_traits>
 
 namespace arkdem {
 
-// One hardware register: 8 lanes with AVX-512, 4 with AVX, 2 with SSE2 (wider generic vectors than the hardware
-// were measured no faster than scalar code). Results do not depend on it: lanes compute what the scalar code does.
+using Pack2 = double __attribute__((vector_size(2 * sizeof(double))));
+using Pack4 = double __attribute__((vector_size(4 * sizeof(double))));
+using Pack8 = double __attribute__((vector_size(8 * sizeof(double))));
+template <class P>
+concept PackType = std::is_same_v<P, Pack2> || std::is_same_v<P, Pack4> || std::is_same_v<P, Pack8>;
+template <class P> inline constexpr int lanes_of = sizeof(P) / sizeof(double);
+
+// The widest pack this build's instruction set holds in one register (a wider generic vector than the hardware was
+// measured no faster than scalar code). A portable build may still run 4-lane code where the processor has AVX2:
+// see the sweep's dispatch in src/rhs.cpp.
 #if defined(__AVX512F__)
-inline constexpr int kLanes = 8;
+using NativePack = Pack8;
 #elif defined(__AVX__)
-inline constexpr int kLanes = 4;
+using NativePack = Pack4;
 #else
-inline constexpr int kLanes = 2;
+using NativePack = Pack2;
 #endif
-using Pack = double __attribute__((vector_size(kLanes * sizeof(double))));
-using PackMask = decltype(Pack{} > Pack{});  // lanes of all ones (true) or zeros
 
 template <class T> struct MaskOf { using type = bool; };
-template <> struct MaskOf<Pack> { using type = PackMask; };
-template <class T> using Mask = typename MaskOf<T>::type;  // what a comparison of two T gives
+template <PackType P> struct MaskOf<P> { using type = decltype(P{} > P{}); };  // lanes of all ones or zeros
+template <class T> using Mask = typename MaskOf<T>::type;                     // what a comparison of two T gives
 
 inline double vsqrt(double a) { return std::sqrt(a); }
-inline Pack vsqrt(Pack a) {
-  Pack r;
-  for (int k = 0; k < kLanes; ++k) r[k] = std::sqrt(a[k]);  // one sqrtpd per register (needs -fno-math-errno)
+template <PackType P> [[gnu::always_inline]] inline P vsqrt(P a) {
+  P r;
+  for (int k = 0; k < lanes_of<P>; ++k) r[k] = std::sqrt(a[k]);  // one sqrtpd per register (needs -fno-math-errno)
   return r;
 }
 inline double select(bool m, double a, double b) { return m ? a : b; }
-inline Pack select(PackMask m, Pack a, Pack b) { return m ? a : b; }
+template <PackType P> [[gnu::always_inline]] inline P select(Mask<P> m, P a, P b) { return m ? a : b; }
 // A number as a T (every lane).
-template <class T> constexpr T splat(double v) { if constexpr (sizeof(T) == sizeof(double)) return v; else return T{} + v; }
+template <class T> constexpr T splat(double v) { if constexpr (std::is_same_v<T, double>) return v; else return T{} + v; }
 
 }  // namespace arkdem

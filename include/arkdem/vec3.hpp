@@ -8,7 +8,7 @@
 
 namespace arkdem {
 
-// Vec3T<T>: the same vector over a Pack (arkdem/simd.hpp), for the vectorised contact kernel.
+// Vec3T<T>: the same vector over a pack of doubles (arkdem/simd.hpp), for the vectorised contact kernel.
 template <class T>
 struct Vec3T {
   T x{}, y{}, z{};
@@ -27,7 +27,7 @@ template <class T> constexpr Vec3T<T> operator-(Vec3T<T> a, const Vec3T<T>& b) {
 template <class T> constexpr Vec3T<T> operator-(const Vec3T<T>& a) { return {-a.x, -a.y, -a.z}; }
 template <class T> constexpr Vec3T<T> operator*(Vec3T<T> a, std::type_identity_t<T> s) { return a *= s; }
 template <class T> constexpr Vec3T<T> operator*(std::type_identity_t<T> s, Vec3T<T> a) { return a *= s; }
-// a Pack vector scaled by one number for every lane (a time step, a constant)
+// a pack vector scaled by one number for every lane (a time step, a constant)
 template <class T> requires(!std::is_same_v<T, double>) constexpr Vec3T<T> operator*(const Vec3T<T>& a, double s) {
   return {a.x * s, a.y * s, a.z * s};
 }

@@ -1,6 +1,6 @@
 #!/usr/bin/python3
 """Table and chart for liggghts_compare.sh: medians and ranges per (scene, threads, code), ratio arkdem/LIGGGHTS.
-usage: compare_report.py CSV CHART.png   (CSV columns: scene, threads, code, rep, steps, loop_s, contacts_per_particle)"""
+usage: compare_report.py CSV CHART.png [BUILD LABEL]   (CSV columns: scene, threads, code, rep, steps, loop_s, contacts_per_particle)"""
 import csv
 import sys
 from collections import defaultdict
@@ -11,6 +11,8 @@ matplotlib.use("Agg")
 import matplotlib.pyplot as plt
 
 path, chart = sys.argv[1], sys.argv[2]
+build = sys.argv[3] if len(sys.argv) > 3 else "portable build"
+print(f"arkdem {build}")
 runs = defaultdict(list)
 contacts = defaultdict(list)
 steps_of = {}
@@ -42,7 +44,7 @@ for (code, th, kind), pts in sorted(series.items()):
 ax.set_xscale("log")
 ax.set_xlabel("particles N")
 ax.set_ylabel("million particle-steps per second")
-ax.set_title("Peer scene (lattice start) and settled beds, medians")
+ax.set_title(f"Peer scene (lattice start) and settled beds, medians\narkdem {build}", fontsize=10)
 ax.grid(alpha=0.3)
 ax.legend(fontsize=8)
 fig.tight_layout()

@@ -5,6 +5,8 @@
 # usage: studies/performance/liggghts_compare.sh [REPS] [STEPS] [SIZES...]
 #   sizes: 1e3 1e4 1e5 1e6 (the lattice start), dense1e4 dense1e5 (the settled beds of ../shared/data);
 #   default 1e3 1e4 1e5 dense1e4 dense1e5
+#   ARKDEM_BUILD=native (environment) times the -march=native build (build/native, configured and built if missing);
+#   the default is the portable release build. The report names the build it timed.
 # Writes out/performance/liggghts_compare.csv and the chart out/performance/liggghts_compare.png.
 set -euo pipefail
 cd "$(dirname "$0")/../.."
@@ -19,7 +21,12 @@ if ! command -v liggghts >/dev/null; then
   $SUDO apt-get update -qq && DEBIAN_FRONTEND=noninteractive $SUDO apt-get install -y -qq liggghts >/dev/null
 fi
 export OMPI_ALLOW_RUN_AS_ROOT=1 OMPI_ALLOW_RUN_AS_ROOT_CONFIRM=1 OMPI_MCA_btl_vader_single_copy_mechanism=none
-exe=build/release/arkdem
+build=${ARKDEM_BUILD:-release}
+case $build in release|native) ;; *) echo "ARKDEM_BUILD must be release or native, not '$build'" >&2; exit 2;; esac
+exe=build/$build/arkdem
+if [ ! -x "$exe" ]; then cmake --preset "$build" >/dev/null && cmake --build --preset "$build" -j"$(nproc)" --target arkdem >/dev/null; fi
+label=$([ "$build" = native ] && echo "native build (-march=native)" || echo "portable build (release preset)")
+echo "arkdem: $exe, $label"
 mkdir -p out/performance
 csv=out/performance/liggghts_compare.csv
 echo "scene,threads,code,rep,steps,loop_s,contacts_per_particle" > "$csv"
@@ -56,4 +63,4 @@ for size in "${sizes[@]}"; do
     done
   done
 done
-/usr/bin/python3 studies/performance/compare_report.py "$csv" out/performance/liggghts_compare.png
+/usr/bin/python3 studies/performance/compare_report.py "$csv" out/performance/liggghts_compare.png "$label"

@@ -46,11 +46,13 @@ json gas(const json& interactions, const std::string& integrator, bool periodic)
 }
 
 // Runs the scene twice, vector kernel and reference loop, comparing the last evaluation's outputs after every step.
-void expect_kernels_agree(const json& scene) {
+void expect_kernel_agrees(const json& scene, bool build_width) {
   Simulator fast(make_scene(scene)), ref(make_scene(scene));
   ref.system().use_reference_kernel(true);
+  fast.system().use_build_width_kernel(build_width);
   ASSERT_TRUE(fast.system().uses_vector_kernel());
-  ASSERT_FALSE(ref.system().uses_vector_kernel());
+  ASSERT_GE(fast.system().kernel_lanes(), 2);
+  ASSERT_EQ(ref.system().kernel_lanes(), 1);
   std::size_t steps = 0, most = 0;
   while (!fast.finished()) {
     const auto bad_fast = fast.step(), bad_ref = ref.step();
@@ -81,6 +83,21 @@ void expect_kernels_agree(const json& scene) {
   EXPECT_TRUE(same_bits(fast.system().state().x, ref.system().state().x));
   EXPECT_TRUE(same_bits(fast.system().state().v, ref.system().state().v));
   EXPECT_EQ(fast.system().energies().dissipated, ref.system().energies().dissipated);
+}
+
+// Every width this machine runs: the build's own, and 4-lane AVX2 code where a portable build dispatches to it.
+void expect_kernels_agree(const json& scene) {
+  {
+    SCOPED_TRACE("build width");
+    expect_kernel_agrees(scene, true);
+  }
+  Simulator probe(make_scene(scene));
+  const int dispatched = probe.system().kernel_lanes();
+  probe.system().use_build_width_kernel(true);
+  if (dispatched != probe.system().kernel_lanes()) {
+    SCOPED_TRACE("dispatched width");
+    expect_kernel_agrees(scene, false);
+  }
 }
 
 }  // namespace

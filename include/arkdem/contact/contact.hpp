@@ -35,7 +35,7 @@ struct ContactResultT {
 };
 using ContactResult = ContactResultT<double>;
 
-// T = double: one contact; T = Pack: kLanes contacts, each lane exactly as the scalar evaluation.
+// T = double: one contact; T = a pack: one contact per lane, each lane exactly as the scalar evaluation.
 template <class NormalLaw, bool Rotation, class T>
 [[gnu::always_inline]] inline ContactResultT<T> evaluate_contact(const PairParams& p, const ContactGeometryT<T>& g,
                                                                  const Vec3T<T>& xi_old, double h) {
@@ -71,14 +71,6 @@ template <class NormalLaw, bool Rotation, class T>
     }
   }
   return r;
-}
-
-// Lane l of a Pack result or geometry, as the scalar one.
-inline Vec3 lane(const Vec3T<Pack>& a, int l) { return {a.x[l], a.y[l], a.z[l]}; }
-inline ContactResult lane(const ContactResultT<Pack>& r, int l) {
-  return {lane(r.force, l), lane(r.torque_i, l), lane(r.torque_j, l), lane(r.history, l), r.f_normal[l], r.energy[l],
-          lane(r.damping_force, l), lane(r.damping_torque_i, l), lane(r.damping_torque_j, l), r.slip_loss[l],
-          r.slip_power[l], r.shortened[l] != 0};
 }
 
 }  // namespace arkdem
