@@ -167,6 +167,11 @@ void DemSystem::after_build() {
     const std::size_t rows = first_offsets_[k1] - first_offsets_[k0];
     if (blocks_[b].contacts.size() < rows) blocks_[b].contacts.resize(rows + rows / 4);
   }
+  for (std::size_t b = 0; b < nb; ++b) blocks_[b].first_source = b;
+  for (std::size_t p = 0; p < np; ++p) {
+    const std::size_t bi = pairs_.first[p] / kBlock, bj = pairs_.second[p] / kBlock;
+    blocks_[bj].first_source = std::min(blocks_[bj].first_source, bi);
+  }
 }
 
 void DemSystem::restore_checkpoint(const SystemCheckpoint& c) {
@@ -301,10 +306,45 @@ void DemSystem::sweep(const StateView& s, double h) {
   // the vector kernel needs one parameter set and one normal law; the scalar loop is its reference
   const bool vector = uses_vector_kernel();
   ForceOutput& o = out_;
+  const bool rate = need_rate_;
+  // (3) + (4) for block b, once every block that pushes into it (or reads its particles: the same blocks) is done.
+  auto finalize = [&](std::size_t b) {
+    const std::size_t k0 = b * kBlock, k1 = std::min(n, k0 + kBlock);
+    BlockWork& bw = blocks_[b];
+    // (3) The pushes queued for this block's particles, in block order.
+    for (std::size_t src = bw.first_source; src < b; ++src) {
+      const BlockWork& from = blocks_[src];
+      const std::uint32_t* to = from.push_to.data();
+      for (std::size_t e = 0, ne = from.push_to.size(); e < ne; ++e)
+        if (to[e] >= k0 && to[e] < k1) add_push<Rot>(o, to[e], from.push[e]);
+    }
+    // (4) The finiteness check (state and forces: a huge finite velocity can overflow a position), for the RK path
+    // only the dissipation rate of the viscous and rolling forces, then `after`.
+    double pw = bw.slip_power;
+    std::int64_t bad = -1;
+    for (std::size_t k = k0; k < k1; ++k) {
+      if (rate) {
+        pw -= dot(o.damping_force[k], v[k]);
+        if constexpr (Rot) pw -= dot(o.damping_torque[k], w[k]);
+      }
+      // 0 * a is 0 for a finite a and NaN otherwise: one test for all components, without a branch per value
+      double z = 0;
+      for (int c = 0; c < 3; ++c) z += 0.0 * x[k][c] + 0.0 * v[k][c] + 0.0 * o.force[k][c];
+      if constexpr (Rot) for (int c = 0; c < 3; ++c) z += 0.0 * w[k][c] + 0.0 * o.torque[k][c];
+      if (!(z == 0) && act[k] && bad < 0) bad = static_cast<std::int64_t>(k);
+    }
+    bw.power = rate ? pw : 0.0;
+    bw.nonfinite = bad;
+    bw.after = after_ ? (*after_)(k0, k1) : 0.0;
+  };
 #pragma omp parallel if (nb > 1)
   {
-#pragma omp for schedule(static)
-    for (std::size_t b = 0; b < nb; ++b) {
+    // Each thread sweeps a contiguous range of blocks, and finishes a block at once unless a block of another thread
+    // pushes into it; those wait for the barrier. Particle k's sum is the same sequence of additions either way.
+    const std::size_t nt = static_cast<std::size_t>(omp_get_num_threads());
+    const std::size_t t = static_cast<std::size_t>(omp_get_thread_num());
+    const std::size_t b_lo = nb * t / nt, b_hi = nb * (t + 1) / nt;
+    for (std::size_t b = b_lo; b < b_hi; ++b) {
       const std::size_t k0 = b * kBlock, k1 = std::min(n, k0 + kBlock);
       BlockWork& bw = blocks_[b];
       bw.push_to.clear(); bw.push.clear();
@@ -432,41 +472,13 @@ void DemSystem::sweep(const StateView& s, double h) {
         if (ratio > bw.overlap_ratio) { bw.overlap_ratio = ratio; bw.overlap_particle = i; }
         add_push<Rot>(o, i, {r.force, r.torque_i, r.damping_force, r.damping_torque_i});
       }
+      bw.deferred = bw.first_source < b_lo;
+      if (!bw.deferred) finalize(b);
     }
-    // (3) Queued pushes, in block order; each thread applies those landing in its own particle range.
-    if (nb > 1) {
-      const std::size_t nt = static_cast<std::size_t>(omp_get_num_threads());
-      const std::size_t t = static_cast<std::size_t>(omp_get_thread_num());
-      const std::uint32_t lo = static_cast<std::uint32_t>(n * t / nt), hi = static_cast<std::uint32_t>(n * (t + 1) / nt);
-      for (std::size_t b = 0; b < nb; ++b) {
-        const BlockWork& bw = blocks_[b];
-        const std::uint32_t* to = bw.push_to.data();
-        for (std::size_t e = 0, ne = bw.push_to.size(); e < ne; ++e)
-          if (to[e] >= lo && to[e] < hi) add_push<Rot>(o, to[e], bw.push[e]);
-      }
-    }
+    if (nt > 1) {
 #pragma omp barrier
-    // (4) The finiteness check (state and forces: a huge finite velocity can overflow a position), and, for the RK
-    // path only, the per-block dissipation rate of the viscous and rolling forces.
-    const bool rate = need_rate_;
-#pragma omp for schedule(static)
-    for (std::size_t b = 0; b < nb; ++b) {
-      const std::size_t k0 = b * kBlock, k1 = std::min(n, k0 + kBlock);
-      BlockWork& bw = blocks_[b];
-      double pw = bw.slip_power;
-      std::int64_t bad = -1;
-      for (std::size_t k = k0; k < k1; ++k) {
-        if (rate) {
-          pw -= dot(o.damping_force[k], v[k]);
-          if constexpr (Rot) pw -= dot(o.damping_torque[k], w[k]);
-        }
-        bool ok = finite3(x[k]) && finite3(v[k]) && finite3(o.force[k]);
-        if constexpr (Rot) ok = ok && finite3(w[k]) && finite3(o.torque[k]);
-        if (!ok && act[k] && bad < 0) bad = static_cast<std::int64_t>(k);
-      }
-      bw.power = rate ? pw : 0.0;
-      bw.nonfinite = bad;
-      bw.after = after_ ? (*after_)(k0, k1) : 0.0;
+      for (std::size_t b = b_lo; b < b_hi; ++b)
+        if (blocks_[b].deferred) finalize(b);
     }
   }
   // Totals in block order.

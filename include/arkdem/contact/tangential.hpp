@@ -28,7 +28,7 @@ using TangentialResult = TangentialResultT<double>;
 template <class T>
 inline TangentialResultT<T> tangential_force(const ContactGeometryT<T>& g, const Vec3T<T>& xi_old, double h, T k_t,
                                              double gamma, double mu, T f_normal) {
-  TangentialResultT<T> r{};
+  TangentialResultT<T> r;  // every field set below
   // Rotate the history into the current tangent plane, keeping its length.
   Vec3T<T> xi = rotate_into_plane(xi_old, g.n);
   const Vec3T<T> xi_rot = xi, dx = g.v_t * h;
