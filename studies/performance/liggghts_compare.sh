@@ -7,7 +7,9 @@
 #   default 1e3 1e4 1e5 dense1e4 dense1e5
 #   ARKDEM_BUILD=native (environment) times the -march=native build (build/native, configured and built if missing);
 #   the default is the portable release build. The report names the build it timed.
-# Writes out/performance/liggghts_compare.csv and the chart out/performance/liggghts_compare.png.
+#   ARKDEM_BENCH_TAG=name (environment) adds _name to the output files, so that runs of different sizes or builds
+#   do not overwrite each other.
+# Writes out/performance/liggghts_compare[_TAG].csv and the chart out/performance/liggghts_compare[_TAG].png.
 set -euo pipefail
 cd "$(dirname "$0")/../.."
 reps=${1:-3}
@@ -26,12 +28,17 @@ case $build in release|native) ;; *) echo "ARKDEM_BUILD must be release or nativ
 exe=build/$build/arkdem
 if [ ! -x "$exe" ]; then cmake --preset "$build" >/dev/null && cmake --build --preset "$build" -j"$(nproc)" --target arkdem >/dev/null; fi
 label=$([ "$build" = native ] && echo "native build (-march=native)" || echo "portable build (release preset)")
-echo "arkdem: $exe, $label"
 mkdir -p out/performance
-csv=out/performance/liggghts_compare.csv
+stem=out/performance/liggghts_compare${ARKDEM_BENCH_TAG:+_$ARKDEM_BENCH_TAG}
+csv=$stem.csv
 echo "scene,threads,code,rep,steps,loop_s,contacts_per_particle" > "$csv"
 tmp=$(mktemp -d)
 trap 'rm -rf "$tmp"' EXIT
+# the contact kernel's width on this machine (a portable build runs 4-lane AVX2 code where the processor has it)
+/usr/bin/python3 studies/performance/peer_scene.py 2 2 2 1 verlet > "$tmp/probe.json"
+lanes=$("$exe" run "$tmp/probe.json" -o "$tmp/probe.h5" | sed -n 's/.*contact kernel \([0-9]*\) lane.*/\1/p')
+label="$label, contact kernel of $lanes lanes"
+echo "arkdem: $exe, $label"
 source studies/performance/common.sh
 for size in "${sizes[@]}"; do
   read -r nx ny nz <<<"$(dims "$size")"
@@ -63,4 +70,4 @@ for size in "${sizes[@]}"; do
     done
   done
 done
-/usr/bin/python3 studies/performance/compare_report.py "$csv" out/performance/liggghts_compare.png "$label"
+/usr/bin/python3 studies/performance/compare_report.py "$csv" "$stem.png" "$label"
