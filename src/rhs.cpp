@@ -19,6 +19,7 @@ namespace arkdem {
 DemSystem::DemSystem(Scene scene_in) : scene_(std::move(scene_in)), table_(build_pair_table(scene_)) {
   const Scene& scene = scene_;
   const std::size_t n = scene.particles.size();
+  block_ = sweep_block_size(n);
   props_.radius.resize(n); props_.mass.resize(n); props_.inv_mass.resize(n); props_.inv_inertia.resize(n);
   props_.material.resize(n);
   rotation_ = table_.any_tangential() || table_.any_rolling() || !scene.bonds.empty();
@@ -160,16 +161,16 @@ void DemSystem::after_build() {
   }
   mark_bonded_pairs();
   // Per-block work space: room for every candidate of the block to touch.
-  const std::size_t nb = (n + kBlock - 1) / kBlock;
+  const std::size_t nb = (n + block_ - 1) / block_;
   if (blocks_.size() < nb) blocks_.resize(nb);
   for (std::size_t b = 0; b < nb; ++b) {
-    const std::size_t k0 = b * kBlock, k1 = std::min(n, k0 + kBlock);
+    const std::size_t k0 = b * block_, k1 = std::min(n, k0 + block_);
     const std::size_t rows = first_offsets_[k1] - first_offsets_[k0];
     if (blocks_[b].contacts.size() < rows) blocks_[b].contacts.resize(rows + rows / 4);
   }
   for (std::size_t b = 0; b < nb; ++b) blocks_[b].first_source = b;
   for (std::size_t p = 0; p < np; ++p) {
-    const std::size_t bi = pairs_.first[p] / kBlock, bj = pairs_.second[p] / kBlock;
+    const std::size_t bi = pairs_.first[p] / block_, bj = pairs_.second[p] / block_;
     blocks_[bj].first_source = std::min(blocks_[bj].first_source, bi);
   }
 }
@@ -283,7 +284,7 @@ bool dispatch_avx2() {
 inline bool finite3(const Vec3& a) { return std::isfinite(a.x) && std::isfinite(a.y) && std::isfinite(a.z); }
 }  // namespace
 
-// One sweep over the blocks of kBlock particles. Each block (1) compacts its candidate pairs (those whose first
+// One sweep over the blocks of block_ particles (sweep_block_size). Each block (1) compacts its candidate pairs (those whose first
 // particle it owns) to the ones that touch, (2) evaluates those contacts and its particles' walls, adding to its
 // own particles directly and queueing pushes to particles of later blocks. (3) Queued pushes are applied in block
 // order, each thread taking the pushes that land in its own range of particles. (4) Per-block totals. Blocks are
@@ -292,7 +293,7 @@ inline bool finite3(const Vec3& a) { return std::isfinite(a.x) && std::isfinite(
 template <class Law, bool Rot>
 void DemSystem::sweep(const StateView& s, double h) {
   const std::size_t n = state_.size();
-  const std::size_t nb = (n + kBlock - 1) / kBlock;
+  const std::size_t nb = (n + block_ - 1) / block_;
   const Vec3* x = s.x; const Vec3* v = s.v; const Vec3* w = s.w; const std::uint8_t* act = state_.active.data();
   const double* rad = props_.radius.data(); const double* mass = props_.mass.data();
   const int* mat = props_.material.data();
@@ -309,7 +310,7 @@ void DemSystem::sweep(const StateView& s, double h) {
   const bool rate = need_rate_;
   // (3) + (4) for block b, once every block that pushes into it (or reads its particles: the same blocks) is done.
   auto finalize = [&](std::size_t b) {
-    const std::size_t k0 = b * kBlock, k1 = std::min(n, k0 + kBlock);
+    const std::size_t k0 = b * block_, k1 = std::min(n, k0 + block_);
     BlockWork& bw = blocks_[b];
     // (3) The pushes queued for this block's particles, in block order.
     for (std::size_t src = bw.first_source; src < b; ++src) {
@@ -345,7 +346,7 @@ void DemSystem::sweep(const StateView& s, double h) {
     const std::size_t t = static_cast<std::size_t>(omp_get_thread_num());
     const std::size_t b_lo = nb * t / nt, b_hi = nb * (t + 1) / nt;
     for (std::size_t b = b_lo; b < b_hi; ++b) {
-      const std::size_t k0 = b * kBlock, k1 = std::min(n, k0 + kBlock);
+      const std::size_t k0 = b * block_, k1 = std::min(n, k0 + block_);
       BlockWork& bw = blocks_[b];
       bw.push_to.clear(); bw.push.clear();
       bw.elastic = bw.slip = bw.slip_power = 0;
@@ -512,7 +513,7 @@ double DemSystem::compute_forces(double h, const BlockPass& after) {
   after_ = &after;
   compute_forces(view(), h);
   double total = 0;
-  for (std::size_t b = 0, nb = (state_.size() + kBlock - 1) / kBlock; b < nb; ++b) total += blocks_[b].after;
+  for (std::size_t b = 0, nb = (state_.size() + block_ - 1) / block_; b < nb; ++b) total += blocks_[b].after;
   return total;
 }
 

@@ -213,7 +213,7 @@ TEST(ArkodeThreads, OneAndTwoThreadsBitwiseIdentical) {
     Simulator s(make_scene(j));
     while (!s.finished()) EXPECT_FALSE(s.step());
     EXPECT_GT(s.system().rebuilds(), 1u);
-    EXPECT_GT(s.system().state().size(), kBlock);  // more than one block of the force sweep
+    EXPECT_GT(s.system().state().size(), s.system().block_size());  // more than one block of the force sweep
     return s.system().state();
   };
   const int before = omp_get_max_threads();

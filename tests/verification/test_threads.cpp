@@ -42,7 +42,7 @@ State run_with(int threads) {
     most = std::max(most, s.system().forces().touching);
   }
   EXPECT_GT(most, 10000u);
-  EXPECT_GE(s.system().state().size(), 2 * kBlock);  // two blocks: the parallel sweep and its cross-block queue run
+  EXPECT_GE(s.system().state().size(), 2 * s.system().block_size());  // two blocks: the parallel sweep and its cross-block queue run
   EXPECT_GT(s.system().rebuilds(), 1u);
   return s.system().state();
 }
