@@ -1,4 +1,5 @@
-// Google Benchmark micro-benchmarks (not tests): the contact kernel, the list build, one force sweep.
+// Google Benchmark micro-benchmarks (not tests): the contact kernel (one contact, and a pack of the build's width), the
+// list build, one force sweep.
 //   build/release/benchmarks/arkdem_micro [--benchmark_filter=...]
 #include <benchmark/benchmark.h>
 
@@ -41,6 +42,40 @@ void BM_HertzMindlinKernel(benchmark::State& st) {
   st.SetItemsProcessed(st.iterations() * g.size());
 }
 BENCHMARK(BM_HertzMindlinKernel);
+
+// The same law on packs of the build's register width (what the force sweep runs; each lane = the scalar result).
+void BM_HertzMindlinKernelPack(benchmark::State& st) {
+  using P = NativePack;
+  constexpr int W = lanes_of<P>;
+  PairParams p;
+  p.e_star = 5.5e6;
+  p.g_star = 2.1e6;
+  p.gamma = 0.39;
+  p.mu_s = 0.5;
+  std::mt19937_64 rng(1);
+  std::uniform_real_distribution<double> u(-1, 1);
+  std::vector<ContactGeometryT<P>> g(1024 / W);
+  auto rnd = [&](double scale, double shift) { P a; for (int l = 0; l < W; ++l) a[l] = scale * (shift + u(rng)); return a; };
+  for (auto& c : g) {
+    c.n = {P{}, P{}, splat<P>(1.0)};
+    c.overlap = rnd(1e-6, 1.5);
+    c.r_eff = splat<P>(5e-4);
+    c.m_eff = splat<P>(5e-6);
+    c.v_t = {rnd(0.01, 0), rnd(0.01, 0), P{}};
+    c.v_n = rnd(0.01, 0);
+    c.arm_i = {P{}, P{}, splat<P>(-1e-3)};
+    c.arm_j = {P{}, P{}, splat<P>(1e-3)};
+  }
+  const Vec3T<P> xi{splat<P>(1e-7), P{}, P{}};
+  for (auto _ : st)
+    for (const auto& c : g) {
+      ContactResultT<P> r = evaluate_contact<HertzNormal, true>(p, c, xi, 1.7e-5);
+      benchmark::DoNotOptimize(r);
+    }
+  st.SetItemsProcessed(st.iterations() * g.size() * W);
+  st.counters["lanes"] = W;
+}
+BENCHMARK(BM_HertzMindlinKernelPack);
 
 std::string peer_scene(int nx, int ny, int nz) {
   return R"({"materials": [{"name": "m", "density": 2500, "youngs_modulus": 1e7, "poisson_ratio": 0.3}],

@@ -271,13 +271,22 @@ template <class Law, bool Rot>
 void columns_native(const PairParams& pp, const Columns& col, Results& res, int count, double h) {
   evaluate_columns<Law, Rot, NativePack>(pp, col, res, count, h);
 }
+// `flatten` inlines every call into it, so that no pack crosses a call between this AVX2 function and the
+// default-target code of the law templates: a 32-byte vector argument is passed differently with and without AVX
+// (an -O2 sanitizer build, which left pair_geometry and tangential_force out of line, computed garbage).
 template <class Law, bool Rot>
-[[gnu::target("avx2")]] void columns_avx2(const PairParams& pp, const Columns& col, Results& res, int count, double h) {
+[[gnu::target("avx2"), gnu::flatten]] void columns_avx2(const PairParams& pp, const Columns& col, Results& res,
+                                                         int count, double h) {
   evaluate_columns<Law, Rot, Pack4>(pp, col, res, count, h);
 }
-// Whether this build runs 4-lane AVX2 code (false on a build whose own width is already 4 or 8).
+// Whether this build runs 4-lane AVX2 code: not on a build whose own width is already 4 or 8, and not without
+// optimisation (no inlining at -O0, so `flatten` could not keep the packs inside the AVX2 function).
 bool dispatch_avx2() {
+#if defined(__OPTIMIZE__)
   static const bool yes = lanes_of<NativePack> < 4 && __builtin_cpu_supports("avx2");
+#else
+  static const bool yes = false;
+#endif
   return yes;
 }
 

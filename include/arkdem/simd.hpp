@@ -8,6 +8,11 @@
 #include <cmath>
 #include <type_traits>
 
+// Everything a pack passes through is force-inlined: a 32-byte pack passed to or returned from an out-of-line
+// function is passed differently with and without AVX, and the portable build's AVX2 kernel calls these templates
+// (an -O2 sanitizer build left two of them out of line and computed garbage). Also keeps -O0 builds inlined.
+#define ARKDEM_INLINE [[gnu::always_inline]] inline
+
 namespace arkdem {
 
 using Pack2 = double __attribute__((vector_size(2 * sizeof(double))));
@@ -32,15 +37,15 @@ template <class T> struct MaskOf { using type = bool; };
 template <PackType P> struct MaskOf<P> { using type = decltype(P{} > P{}); };  // lanes of all ones or zeros
 template <class T> using Mask = typename MaskOf<T>::type;                     // what a comparison of two T gives
 
-inline double vsqrt(double a) { return std::sqrt(a); }
-template <PackType P> [[gnu::always_inline]] inline P vsqrt(P a) {
+ARKDEM_INLINE double vsqrt(double a) { return std::sqrt(a); }
+template <PackType P> ARKDEM_INLINE P vsqrt(P a) {
   P r;
   for (int k = 0; k < lanes_of<P>; ++k) r[k] = std::sqrt(a[k]);  // one sqrtpd per register (needs -fno-math-errno)
   return r;
 }
-inline double select(bool m, double a, double b) { return m ? a : b; }
-template <PackType P> [[gnu::always_inline]] inline P select(Mask<P> m, P a, P b) { return m ? a : b; }
+ARKDEM_INLINE double select(bool m, double a, double b) { return m ? a : b; }
+template <PackType P> ARKDEM_INLINE P select(Mask<P> m, P a, P b) { return m ? a : b; }
 // A number as a T (every lane).
-template <class T> constexpr T splat(double v) { if constexpr (std::is_same_v<T, double>) return v; else return T{} + v; }
+template <class T> ARKDEM_INLINE constexpr T splat(double v) { if constexpr (std::is_same_v<T, double>) return v; else return T{} + v; }
 
 }  // namespace arkdem

@@ -10,8 +10,7 @@
 namespace arkdem {
 
 namespace {
-// The arrays one kick reads and writes, as plain doubles (Vec3 arrays are x0 y0 z0 x1 ...): restrict-qualified so
-// that the loop below vectorises.
+// The arrays one kick reads and writes, as plain doubles (Vec3 arrays are x0 y0 z0 x1 ...), restrict-qualified.
 struct KickArrays {
   double* __restrict x; double* __restrict v; double* __restrict w;
   const double* __restrict f; const double* __restrict t; const double* __restrict fd; const double* __restrict td;
@@ -37,16 +36,15 @@ KickArrays kick_arrays(DemSystem& sys) {
 // the dissipative forces over the kick, c F_d . (v_old + v_new) / 2 without the factor c / 2: exactly the kinetic
 // energy they removed, booked as dissipated energy so that the energy balance of a run closes up to the
 // integrator's own error. With Drift, `max_d2` gets the largest squared displacement since the last neighbour
-// build and `field` the work of the external field over the drift. Branch-free (inactive particles are masked
-// with a factor 0: their forces are zero and they do not move), so that it vectorises.
+// build and `field` the work of the external field over the drift (field_work() per particle). A plain loop: an
+// `omp simd` branch-free version (SSE2 pairs over the x y z triples) measured 10-13 % slower at 1e4 and 1e5.
 template <bool Rot, bool Drift>
 double kick_block(const KickArrays& a, double c, double drift, std::size_t k0, std::size_t k1, double* max_d2,
                   double* field) {
   double work = 0, d2 = 0, fw = 0;
-#pragma omp simd reduction(+ : work, fw) reduction(max : d2)
   for (std::size_t i = k0; i < k1; ++i) {
-    const double on = a.active[i] ? 1.0 : 0.0;
-    const double cm = c * a.inv_mass[i] * on;
+    if (!a.active[i]) continue;
+    const double cm = c * a.inv_mass[i];
     double wk = 0;
     for (int k = 0; k < 3; ++k) {
       const double v_old = a.v[3 * i + k], v_new = v_old + cm * a.f[3 * i + k];
@@ -54,7 +52,7 @@ double kick_block(const KickArrays& a, double c, double drift, std::size_t k0, s
       wk += a.fd[3 * i + k] * (v_old + v_new);
     }
     if constexpr (Rot) {
-      const double ci = c * a.inv_inertia[i] * on;
+      const double ci = c * a.inv_inertia[i];
       for (int k = 0; k < 3; ++k) {
         const double w_old = a.w[3 * i + k], w_new = w_old + ci * a.t[3 * i + k];
         a.w[3 * i + k] = w_new;
@@ -63,17 +61,16 @@ double kick_block(const KickArrays& a, double c, double drift, std::size_t k0, s
     }
     work += wk;
     if constexpr (Drift) {
-      const double dt = drift * on;
       double r2 = 0, gdx = 0;
       for (int k = 0; k < 3; ++k) {
-        const double dx = dt * a.v[3 * i + k];
+        const double dx = drift * a.v[3 * i + k];
         const double xn = a.x[3 * i + k] + dx;
         a.x[3 * i + k] = xn;
         const double e = xn - static_cast<double>(a.x_build[3 * i + k]);
         r2 += e * e;
         gdx += a.g[k] * dx;
       }
-      d2 = std::max(d2, r2 * on);
+      d2 = std::max(d2, r2);
       fw += a.mass[i] * gdx;
     }
   }

@@ -37,7 +37,7 @@ using ContactResult = ContactResultT<double>;
 
 // T = double: one contact; T = a pack: one contact per lane, each lane exactly as the scalar evaluation.
 template <class NormalLaw, bool Rotation, class T>
-[[gnu::always_inline]] inline ContactResultT<T> evaluate_contact(const PairParams& p, const ContactGeometryT<T>& g,
+ARKDEM_INLINE ContactResultT<T> evaluate_contact(const PairParams& p, const ContactGeometryT<T>& g,
                                                                  const Vec3T<T>& xi_old, double h) {
   ContactResultT<T> r;  // vectors start at zero; the numbers only some branches set are zeroed here (a `{}` of the
   r.slip_loss = r.slip_power = T{};  // whole struct compiled to a memset, measured at 7 % of the vector kernel)

@@ -17,7 +17,7 @@
 namespace arkdem {
 
 template <class T>
-inline T damping_force(double gamma, T m_eff, T stiffness, T velocity) {
+ARKDEM_INLINE T damping_force(double gamma, T m_eff, T stiffness, T velocity) {
   return -gamma * vsqrt(m_eff * stiffness) * velocity;
 }
 

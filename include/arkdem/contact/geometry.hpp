@@ -6,8 +6,8 @@
 namespace arkdem {
 
 // Arms from each centre to the contact point, which lies at the middle of the overlap: n points from j to i.
-template <class T> inline Vec3T<T> arm_of_first(T r_i, T overlap, const Vec3T<T>& n) { return -(r_i - 0.5 * overlap) * n; }
-template <class T> inline Vec3T<T> arm_of_second(T r_j, T overlap, const Vec3T<T>& n) { return (r_j - 0.5 * overlap) * n; }
+template <class T> ARKDEM_INLINE Vec3T<T> arm_of_first(T r_i, T overlap, const Vec3T<T>& n) { return -(r_i - 0.5 * overlap) * n; }
+template <class T> ARKDEM_INLINE Vec3T<T> arm_of_second(T r_j, T overlap, const Vec3T<T>& n) { return (r_j - 0.5 * overlap) * n; }
 
 template <class T>
 struct ContactGeometryT {
@@ -26,7 +26,7 @@ using ContactGeometry = ContactGeometryT<double>;
 // The geometry of two touching spheres from d = x_i - x_j (minimum image), radii, masses and velocities; w_i, w_j
 // only read with rotation. The one place where a particle pair's contact geometry is formed.
 template <bool Rot, class T>
-inline ContactGeometryT<T> pair_geometry(const Vec3T<T>& d, T r_i, T r_j, T m_i, T m_j, const Vec3T<T>& v_i,
+ARKDEM_INLINE ContactGeometryT<T> pair_geometry(const Vec3T<T>& d, T r_i, T r_j, T m_i, T m_j, const Vec3T<T>& v_i,
                                          const Vec3T<T>& v_j, const Vec3T<T>& w_i, const Vec3T<T>& w_j) {
   ContactGeometryT<T> g;
   const T rsum = r_i + r_j;

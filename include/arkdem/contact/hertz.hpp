@@ -19,7 +19,7 @@ using NormalResult = NormalResultT<double>;
 
 struct HertzNormal {
   template <class T>
-  static NormalResultT<T> eval(const PairParams& p, T overlap, T r_eff) {
+  [[gnu::always_inline]] static NormalResultT<T> eval(const PairParams& p, T overlap, T r_eff) {
     const T a = vsqrt(r_eff * overlap);  // contact radius
     const T kn = 2.0 * p.e_star * a;
     return {kn * overlap * (2.0 / 3.0), kn, kn * overlap * overlap * (4.0 / 15.0), 8.0 * p.g_star * a};

@@ -6,7 +6,7 @@ namespace arkdem {
 
 struct LinearNormal {
   template <class T>
-  static NormalResultT<T> eval(const PairParams& p, T overlap, T /*r_eff*/) {
+  [[gnu::always_inline]] static NormalResultT<T> eval(const PairParams& p, T overlap, T /*r_eff*/) {
     return {p.kn * overlap, splat<T>(p.kn), 0.5 * p.kn * overlap * overlap, splat<T>(p.kt)};
   }
 };

@@ -9,7 +9,7 @@
 namespace arkdem {
 
 template <class T>
-inline Vec3T<T> rolling_torque(const ContactGeometryT<T>& g, double mu_r, T f_normal) {
+ARKDEM_INLINE Vec3T<T> rolling_torque(const ContactGeometryT<T>& g, double mu_r, T f_normal) {
   if (mu_r <= 0) return {};
   const T w = norm(g.w_rel);
   const T s = select((w > 0) & (f_normal > 0), -mu_r * f_normal * g.r_eff / w, T{});  // no spin or no load: none

@@ -26,7 +26,7 @@ struct TangentialResultT {
 using TangentialResult = TangentialResultT<double>;
 
 template <class T>
-inline TangentialResultT<T> tangential_force(const ContactGeometryT<T>& g, const Vec3T<T>& xi_old, double h, T k_t,
+ARKDEM_INLINE TangentialResultT<T> tangential_force(const ContactGeometryT<T>& g, const Vec3T<T>& xi_old, double h, T k_t,
                                              double gamma, double mu, T f_normal) {
   TangentialResultT<T> r;  // every field set below
   // Rotate the history into the current tangent plane, keeping its length.
