@@ -293,12 +293,13 @@ bool dispatch_avx2() {
 inline bool finite3(const Vec3& a) { return std::isfinite(a.x) && std::isfinite(a.y) && std::isfinite(a.z); }
 }  // namespace
 
-// One sweep over the blocks of block_ particles (sweep_block_size). Each block (1) compacts its candidate pairs (those whose first
-// particle it owns) to the ones that touch, (2) evaluates those contacts and its particles' walls, adding to its
-// own particles directly and queueing pushes to particles of later blocks. (3) Queued pushes are applied in block
-// order, each thread taking the pushes that land in its own range of particles. (4) Per-block totals. Blocks are
-// fixed (not per thread) and every particle's sum is formed in the same order for any number of threads, so
-// trajectories are bitwise identical at 1 and 2 threads.
+// One sweep over the blocks of block_ particles (sweep_block_size). Each block (1) compacts its candidate pairs
+// (those whose first particle it owns) to the ones that touch, (2) evaluates those contacts (in packs through the
+// vector kernel, or one by one) and its particles' walls, adding to its own particles directly and queueing pushes
+// to particles of later blocks; once every block reaching it is done, (3) the pushes queued for it are applied in
+// block order and (4) its per-block totals, finiteness check and `after` pass run. Blocks are fixed (not per
+// thread) and every particle's sum is formed in the same order for any number of threads, so trajectories are
+// bitwise identical at 1 and 2 threads.
 template <class Law, bool Rot>
 void DemSystem::sweep(const StateView& s, double h) {
   const std::size_t n = state_.size();
