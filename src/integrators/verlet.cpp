@@ -14,9 +14,9 @@ namespace {
 struct KickArrays {
   double* __restrict x; double* __restrict v; double* __restrict w;
   const double* __restrict f; const double* __restrict t; const double* __restrict fd; const double* __restrict td;
-  const double* __restrict inv_mass; const double* __restrict inv_inertia; const double* __restrict mass;
+  const double* __restrict inv_mass; const double* __restrict inv_inertia;
   const float* __restrict x_build; const std::uint8_t* __restrict active;
-  Vec3 g;  // external acceleration
+  const DemSystem* sys;  // for field_work()
 };
 
 KickArrays kick_arrays(DemSystem& sys) {
@@ -27,9 +27,8 @@ KickArrays kick_arrays(DemSystem& sys) {
   auto d = [](auto& vec) { return reinterpret_cast<double*>(vec.data()); };
   auto cd = [](const auto& vec) { return reinterpret_cast<const double*>(vec.data()); };
   return {d(s.x), d(s.v), rot ? d(s.w) : nullptr, cd(f.force), rot ? cd(f.torque) : nullptr, cd(f.damping_force),
-          rot ? cd(f.damping_torque) : nullptr, p.inv_mass.data(), p.inv_inertia.data(), p.mass.data(),
-          reinterpret_cast<const float*>(sys.positions_at_build().data()), s.active.data(),
-          sys.scene().simulator.external_acceleration};
+          rot ? cd(f.damping_torque) : nullptr, p.inv_mass.data(), p.inv_inertia.data(),
+          reinterpret_cast<const float*>(sys.positions_at_build().data()), s.active.data(), &sys};
 }
 
 // v += c F/m and w += c M/I for the active particles of [k0, k1), then with Drift x += drift v. Returns the work of
@@ -61,17 +60,17 @@ double kick_block(const KickArrays& a, double c, double drift, std::size_t k0, s
     }
     work += wk;
     if constexpr (Drift) {
-      double r2 = 0, gdx = 0;
+      double r2 = 0;
+      Vec3 dx;
       for (int k = 0; k < 3; ++k) {
-        const double dx = drift * a.v[3 * i + k];
-        const double xn = a.x[3 * i + k] + dx;
+        dx[k] = drift * a.v[3 * i + k];
+        const double xn = a.x[3 * i + k] + dx[k];
         a.x[3 * i + k] = xn;
         const double e = xn - static_cast<double>(a.x_build[3 * i + k]);
         r2 += e * e;
-        gdx += a.g[k] * dx;
       }
       d2 = std::max(d2, r2);
-      fw += a.mass[i] * gdx;
+      fw += a.sys->field_work(i, dx);
     }
   }
   if (max_d2) *max_d2 = d2;
