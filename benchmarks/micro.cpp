@@ -14,12 +14,17 @@ using namespace arkdem;
 
 namespace {
 
-void BM_HertzMindlinKernel(benchmark::State& st) {
+PairParams kernel_params() {  // Hertz-Mindlin constants of the peer scene's order (E* of E = 1e7 Pa, nu = 0.3), friction 0.5
   PairParams p;
   p.e_star = 5.5e6;
   p.g_star = 2.1e6;
   p.gamma = 0.39;
   p.mu_s = 0.5;
+  return p;
+}
+
+void BM_HertzMindlinKernel(benchmark::State& st) {
+  const PairParams p = kernel_params();
   std::mt19937_64 rng(1);
   std::uniform_real_distribution<double> u(-1, 1);
   std::vector<ContactGeometry> g(1024);
@@ -47,11 +52,7 @@ BENCHMARK(BM_HertzMindlinKernel);
 void BM_HertzMindlinKernelPack(benchmark::State& st) {
   using P = NativePack;
   constexpr int W = lanes_of<P>;
-  PairParams p;
-  p.e_star = 5.5e6;
-  p.g_star = 2.1e6;
-  p.gamma = 0.39;
-  p.mu_s = 0.5;
+  const PairParams p = kernel_params();
   std::mt19937_64 rng(1);
   std::uniform_real_distribution<double> u(-1, 1);
   std::vector<ContactGeometryT<P>> g(1024 / W);
