@@ -246,8 +246,8 @@ using Columns = double[NCOL][kChunk];
 using Results = double[NRES][kChunk];
 
 template <class Law, bool Rot, PackType P>
-[[gnu::always_inline]] inline void evaluate_columns(const PairParams& pp, const Columns& col, Results& res, int count,
-                                                    double h) {
+ARKDEM_INLINE void evaluate_columns(const PairParams& pp, const Columns& col, Results& res, int count,
+                                  double h) {
   for (int q = 0; q < count; q += lanes_of<P>) {
     auto in = [&col, q](int k) { P a; std::memcpy(&a, &col[k][q], sizeof a); return a; };
     auto in3 = [&in](int k) { return Vec3T<P>{in(k), in(k + 1), in(k + 2)}; };

@@ -1,4 +1,4 @@
-// The vectorised contact kernel (kLanes contacts per pack, include/arkdem/simd.hpp) against the reference loop (one
+// The vectorised contact kernel (2, 4 or 8 contacts per pack, include/arkdem/simd.hpp) against the reference loop (one
 // contact at a time through the same law): every lane computes what the scalar code computes and the results are
 // added in the same contact order, so the two sweeps must agree bitwise, evaluation after evaluation, on every
 // output a run uses (forces, torques, their dissipative parts, histories, their rates, contact forces, totals).

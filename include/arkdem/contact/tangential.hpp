@@ -40,7 +40,7 @@ ARKDEM_INLINE TangentialResultT<T> tangential_force(const ContactGeometryT<T>& g
   // Gross sliding (|f| > limit): the total force is the Coulomb force. The spring keeps its trial extension unless
   // that alone exceeds the limit, then it is shortened to the limit; whatever the force holds beyond the spring is
   // viscous. So the spring never stores more than 1/2 limit^2 / k_t, nor more than the relative displacement put
-  // into it, and the cap cannot create energy. (Written with selects: every lane of a Pack runs the same code.)
+  // into it, and the cap cannot create energy. (Written with selects: every lane of a pack runs the same code.)
   const auto sliding = fmag > limit;
   f = select(sliding, f * select(fmag > 0, limit / fmag, T{}), f);
   const T spring = k_t * vsqrt(norm2(xi));
