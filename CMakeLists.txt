@@ -29,7 +29,9 @@ add_library(arkdem_lib
   src/contact/pair_params.cpp
   src/contact/damping_calibration.cpp
   src/neighbor/cell_grid.cpp
+  src/neighbor/reorder.cpp
   src/rhs.cpp
+  src/system_order.cpp
   src/integrators/verlet.cpp
   src/integrators/factory.cpp
   src/integrators/methods.cpp

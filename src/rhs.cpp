@@ -84,6 +84,7 @@ DemSystem::DemSystem(Scene scene_in) : scene_(std::move(scene_in)), table_(build
     bp.tensile_strength = b.tensile_strength;
     bp.shear_strength = b.shear_strength;
     bond_params_.push_back(bp);
+    bond_ends_.push_back({b.i, b.j});
   }
   const std::size_t nbond = scene.bonds.size();
   bond_state_.assign(nbond, BondState{});
@@ -95,6 +96,8 @@ DemSystem::DemSystem(Scene scene_in) : scene_(std::move(scene_in)), table_(build
   out_.bond_overloaded.assign(nbond, 0);
   bond_results_.resize(nbond);
   need_contact_forces_ = scene.simulator.save_collisions;
+  reorder_every_ = scene.simulator.reorder_every ? *scene.simulator.reorder_every
+                                                 : (n >= kReorderMinParticles ? kReorderEveryDefault : 0);
   update_neighbors(true);
   compute_forces(0.0);
   commit_history();
@@ -121,6 +124,10 @@ void DemSystem::update_neighbors_with(double max_d2) {
   if (box_.any())
     for (std::size_t i = 0; i < n; ++i)
       if (state_.active[i]) shift_[i] += box_.wrap(state_.x[i]);
+  // Memory order by cell, at the first build and every reorder_every_ rebuilds (counted by rebuilds_, which a
+  // checkpoint keeps: a continued run re-orders at the same steps).
+  if (reorder_every_ > 0 && (rebuilds_ - 1) % static_cast<std::size_t>(reorder_every_) == 0 && reorder_particles())
+    ++reorders_;
   x_at_build_.resize(n);
   double x_max = 0;
   for (std::size_t i = 0; i < n; ++i) {
@@ -194,6 +201,22 @@ void DemSystem::restore_checkpoint(const SystemCheckpoint& c) {
     need(c.pairs.first[p] < c.pairs.second[p] && c.pairs.second[p] < n, "pair list");
   for (std::size_t q = 0; q < c.wall_pairs.size(); ++q)
     need(c.wall_pairs.first[q] < n && c.wall_pairs.second[q] < scene_.walls.size(), "wall list");
+  // The checkpoint's memory order: this system was built (and re-ordered) on its own, so its props, loads and bond
+  // ends move to the saved order first.
+  if (!c.order.empty()) {
+    need(c.order.size() == n, "memory order");
+    std::vector<std::uint8_t> seen(n, 0);
+    for (std::uint32_t u : c.order) { need(u < n && !seen[u], "memory order"); seen[u] = 1; }
+  }
+  {
+    std::vector<std::uint32_t> to(n);
+    bool same = true;
+    for (std::size_t k = 0; k < n; ++k) {
+      to[k] = static_cast<std::uint32_t>(index_of(c.order.empty() ? k : c.order[k]));
+      same = same && to[k] == k;
+    }
+    if (!same) permute_particles(to);
+  }
   state_ = c.state;
   shift_ = c.shift;
   x_at_build_ = c.x_at_build;
@@ -542,7 +565,7 @@ void DemSystem::compute_forces(const StateView& s, double h) {
 // for any thread count).
 void DemSystem::bond_forces(const StateView& s, double h) {
   const std::size_t nb = bond_params_.size();
-  const std::vector<Bond>& bonds = scene_.bonds;
+  const std::vector<BondEnds>& bonds = bond_ends_;
   ForceOutput& o = out_;
 #pragma omp parallel for schedule(static) if (nb >= kParallelMin)
   for (std::size_t b = 0; b < nb; ++b) {
@@ -628,8 +651,10 @@ void DemSystem::mark_bonded_pairs() {
   pair_bonded_.assign(pairs_.size(), 0);
   bonded_keys_.clear();
   for (std::size_t b = 0; b < bond_params_.size(); ++b)
-    if (bond_status_[b] == BondStatus::Intact)
-      bonded_keys_.push_back(static_cast<std::uint64_t>(scene_.bonds[b].i) << 32 | scene_.bonds[b].j);
+    if (bond_status_[b] == BondStatus::Intact) {
+      const auto [i, j] = std::minmax(bond_ends_[b].i, bond_ends_[b].j);  // a pair's first is the lower position
+      bonded_keys_.push_back(static_cast<std::uint64_t>(i) << 32 | j);
+    }
   std::sort(bonded_keys_.begin(), bonded_keys_.end());
   for (std::size_t p = 0; p < pairs_.size(); ++p) {
     const std::uint64_t key = static_cast<std::uint64_t>(pairs_.first[p]) << 32 | pairs_.second[p];
@@ -654,7 +679,7 @@ std::size_t DemSystem::commit_bonds() {
       bond_status_[b] = BondStatus::Broken;
       // The bond's energy leaves with it; a contact between its particles now engages, and if they overlap it
       // starts with the normal spring's energy, which the model creates here: booked against the release.
-      released_ += bond_results_[b].energy - engaging_contact_energy(scene_.bonds[b].i, scene_.bonds[b].j);
+      released_ += bond_results_[b].energy - engaging_contact_energy(bond_ends_[b].i, bond_ends_[b].j);
       ++broke;
     }
   if (broke) mark_bonded_pairs();
@@ -670,7 +695,7 @@ std::size_t DemSystem::apply_domain() {
       state_.active[i] = 0;
       ++count;
       for (std::size_t b = 0; b < bond_params_.size(); ++b)
-        if ((scene_.bonds[b].i == i || scene_.bonds[b].j == i) && bond_status_[b] == BondStatus::Intact) {
+        if ((bond_ends_[b].i == i || bond_ends_[b].j == i) && bond_status_[b] == BondStatus::Intact) {
           bond_status_[b] = BondStatus::Inactive;
           removed_ += bond_results_[b].energy;  // its stored energy leaves with the particle
         }

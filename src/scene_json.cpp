@@ -555,8 +555,9 @@ struct Parser {
   void neighbor(const Node& root) {
     if (!root.has("neighbor")) return;
     const Node nb = root["neighbor"];
-    nb.object({"skin"});
+    nb.object({"skin", "reorder_every"});
     if (nb.has("skin")) scene.simulator.neighbor_skin = nb["skin"].positive();
+    if (nb.has("reorder_every")) scene.simulator.reorder_every = nb["reorder_every"].integer(0);
   }
 
   void simulator(const Node& root, const std::string& integrator_override) {

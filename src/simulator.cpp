@@ -119,14 +119,16 @@ std::optional<Instability> Simulator::step() {
     return Instability{time(), -1, e.what()};
   }
   ++n_;
-  // Non-finite values (checked by the force sweep): the lowest-numbered offending particle.
+  // Non-finite values (checked by the force sweep): the first offending particle in memory, reported by its
+  // scene number like every particle below.
   const ForceOutput& f = sys_.forces();
-  if (f.nonfinite_particle >= 0) return Instability{time(), f.nonfinite_particle, "non-finite position, velocity or force"};
+  auto user = [this](std::int64_t k) { return k < 0 ? k : static_cast<std::int64_t>(sys_.user_id(static_cast<std::size_t>(k))); };
+  if (f.nonfinite_particle >= 0) return Instability{time(), user(f.nonfinite_particle), "non-finite position, velocity or force"};
   const double limit = sys_.scene().simulator.instability.max_overlap_fraction;
   if (f.max_overlap_ratio > limit) {
     std::ostringstream o;
     o << "overlap of " << f.max_overlap_ratio << " of the smaller radius exceeds the limit " << limit;
-    return Instability{time(), f.max_overlap_particle, o.str()};
+    return Instability{time(), user(f.max_overlap_particle), o.str()};
   }
   return std::nullopt;
 }
@@ -145,7 +147,7 @@ std::optional<Instability> Simulator::check_energy() const {
   for (std::size_t i = 0; i < s.size(); ++i) {
     if (!s.active[i]) continue;
     const double k = sys_.props().mass[i] * norm2(s.v[i]);
-    if (k > best) { best = k; who = static_cast<std::int64_t>(i); }
+    if (k > best) { best = k; who = static_cast<std::int64_t>(sys_.user_id(i)); }
   }
   std::ostringstream o;
   o.precision(4);

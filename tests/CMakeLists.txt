@@ -17,6 +17,7 @@ add_executable(arkdem_tests
   verification/test_oblique.cpp
   verification/test_collisions.cpp
   verification/test_continue.cpp
+  verification/test_reorder.cpp
   verification/test_kernel.cpp
 )
 target_include_directories(arkdem_tests PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})

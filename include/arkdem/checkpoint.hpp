@@ -30,6 +30,7 @@ struct SystemCheckpoint {
   double elastic = 0, elastic_bond = 0;
   double dissipated = 0, external_work = 0, removed = 0, released = 0, initial_energy = 0;
   std::uint64_t rebuilds = 0;
+  std::vector<std::uint32_t> order;  // user number of each memory position (empty: memory order is the user's)
 };
 
 struct RunCheckpoint {

@@ -80,6 +80,18 @@ struct ForceOutput {
 // two threads still get several blocks each.
 inline std::size_t sweep_block_size(std::size_t n) { return n >= 65536 ? 4096 : 1024; }
 
+// Re-ordering of the particles in memory by cell (neighbor/reorder.hpp), unless the scene says otherwise
+// (`"neighbor": {"reorder_every": K}`): from this many particles on (below, a system fits in cache and its user
+// order is kept, which keeps small test scenes' memory order the scene's), at the first build and then every
+// kReorderEveryDefault rebuilds (particles drift from their cells slowly; a re-ordering costs about one rebuild).
+inline constexpr std::size_t kReorderMinParticles = 4096;
+inline constexpr long kReorderEveryDefault = 20;
+
+// A bond's particles, as memory positions (the scene's Bond holds the user's numbers).
+struct BondEnds {
+  std::uint32_t i, j;
+};
+
 // One contact's push on a particle of a later block: it waits in its block's queue and is applied after the
 // parallel sweep, in block order.
 struct Push {
@@ -122,6 +134,16 @@ class DemSystem {
   // Position with the periodic wraps undone (continuous trajectory), for the work of the field and for analysis.
   Vec3 unwrapped(std::size_t i) const { return shift_.empty() ? state_.x[i] : state_.x[i] - shift_[i]; }
   const PairList& wall_pairs() const { return wall_pairs_; }
+  // Memory order. Every per-particle array of the system (state, props, forces, lists) is in memory order, which
+  // the system may change at neighbour rebuilds (reorder_every()); results, records and reports use the user's
+  // numbering (the scene's particle order). user_id(k): the scene's number of the particle at memory position k;
+  // index_of(u): the memory position of the scene's particle u.
+  std::size_t user_id(std::size_t k) const { return user_id_.empty() ? k : user_id_[k]; }
+  std::size_t index_of(std::size_t u) const { return index_of_.empty() ? u : index_of_[u]; }
+  bool reordered() const { return !user_id_.empty(); }  // false while memory order is the user's
+  long reorder_every() const { return reorder_every_; }  // 0: never
+  std::size_t reorders() const { return reorders_; }     // re-orderings that moved particles so far
+  const std::vector<BondEnds>& bond_ends() const { return bond_ends_; }
 
   // Rebuilds the candidate lists if any particle may have moved more than skin/2 since the last build. Positions
   // are wrapped into the periodic box at a rebuild (between rebuilds they move continuously).
@@ -207,6 +229,15 @@ class DemSystem {
   template <class Law, bool Rot> void sweep(const StateView& s, double h);
   void bond_forces(const StateView& s, double h);
   void mark_bonded_pairs();
+  // Re-orders the particles by cell (before a rebuild's list build): false if the order was already that.
+  bool reorder_particles();
+  // Moves every per-particle array to the memory order `order` (order[k] = the current position of the particle
+  // that goes to position k): state, props, shifts, last forces, loads, bond ends, user numbers. Not the lists.
+  void permute_particles(const std::vector<std::uint32_t>& order);
+  // The lists and their committed histories renumbered by `where` (where[old] = new position), kept sorted; a pair
+  // whose ends swap order has its tangential history reversed (it is the second particle's slip relative to the
+  // first).
+  void renumber_lists(const std::vector<std::uint32_t>& where);
   void after_build();  // per-particle offsets, output sizes, bond masks and block work space of the current lists
   double engaging_contact_energy(std::uint32_t i, std::uint32_t j) const;  // normal spring energy at the current overlap  // flags the candidate pairs held by an intact bond (their contacts are off)
 
@@ -238,6 +269,10 @@ class DemSystem {
   std::size_t block_ = 1024;  // sweep_block_size(n)
   bool build_width_only_ = false;
   const BlockPass* after_ = nullptr;  // during compute_forces(h, after) only
+  std::vector<std::uint32_t> user_id_, index_of_;  // memory position <-> user number (empty: the same)
+  long reorder_every_ = 0;
+  std::size_t reorders_ = 0;
+  std::vector<BondEnds> bond_ends_;    // per bond, memory positions
   std::vector<std::uint32_t> loaded_;  // particles with an applied force, ascending
   std::vector<Vec3> loaded_force_;     // their forces
   std::vector<BondParams> bond_params_;
@@ -271,6 +306,7 @@ void DemSystem::write_checkpoint(Out& out) const {
   out("dissipated", dissipated_); out("external_work", external_work_); out("removed", removed_); out("released", released_);
   out("initial_energy", initial_energy_);
   out("rebuilds", static_cast<std::uint64_t>(rebuilds_));
+  out("order", user_id_);  // the user's number of each memory position (empty: the same order)
 }
 
 }  // namespace arkdem

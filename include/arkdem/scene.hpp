@@ -97,6 +97,9 @@ struct SimulatorSettings {
   double collisions_from = 0, collisions_to = std::numeric_limits<double>::infinity();
   IntegratorSettings integrator;
   std::optional<double> neighbor_skin;  // m; default 0.5 x smallest radius
+  // Particles are re-ordered in memory by cell (neighbor/reorder.hpp) at the first neighbour build and then every this many
+  // rebuilds; 0 never. Default (unset): every kReorderEveryDefault rebuilds from kReorderMinParticles particles on.
+  std::optional<long> reorder_every;
   InstabilityLimits instability;
   bool lock_rotation = false;  // particles never turn (tangential springs still act): translation-only studies
 };

@@ -133,7 +133,7 @@ EigenReport max_frequency(const DemSystem& sys, std::size_t dense_limit) {
   // Bonds.
   for (std::size_t b = 0; b < sys.bond_params().size(); ++b) {
     if (sys.bond_status()[b] != DemSystem::BondStatus::Intact) continue;
-    const Bond& bd = sys.scene().bonds[b];
+    const BondEnds& bd = sys.bond_ends()[b];  // memory positions
     const BondParams& bp = sys.bond_params()[b];
     const Vec3 d = sys.box().any() ? sys.box().min_image(st.x[bd.j] - st.x[bd.i]) : st.x[bd.j] - st.x[bd.i];
     const double len = norm(d);

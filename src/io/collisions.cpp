@@ -1,5 +1,6 @@
 #include "arkdem/io/collisions.hpp"
 
+#include <algorithm>
 #include <cmath>
 #include <unordered_map>
 
@@ -62,8 +63,13 @@ void CollisionRecorder::remap(const DemSystem& sys, double t) {
     sl.index = index;
     max[index] = {sl.c.record.max_normal_force, sl.c.record.max_tangential_force, sl.c.record.max_total_force};
   };
-  for (std::size_t p = 0; p < pl.size(); ++p) attach(pair_key(pl.first[p], pl.second[p]), static_cast<std::uint32_t>(p), pair_slot_, pair_max_);
-  for (std::size_t q = 0; q < wl.size(); ++q) attach(wall_key(wl.first[q], wl.second[q]), static_cast<std::uint32_t>(q), wall_slot_, wall_max_);
+  // keys are in the user's numbers (the system's memory order may have changed at this rebuild)
+  auto uid = [&sys](std::uint32_t k) { return static_cast<std::uint32_t>(sys.user_id(k)); };
+  for (std::size_t p = 0; p < pl.size(); ++p) {
+    const std::uint32_t a = uid(pl.first[p]), b = uid(pl.second[p]);
+    attach(pair_key(std::min(a, b), std::max(a, b)), static_cast<std::uint32_t>(p), pair_slot_, pair_max_);
+  }
+  for (std::size_t q = 0; q < wl.size(); ++q) attach(wall_key(uid(wl.first[q]), wl.second[q]), static_cast<std::uint32_t>(q), wall_slot_, wall_max_);
   for (std::size_t s = 0; s < slots_.size(); ++s)
     if (slots_[s].used && slots_[s].index == kNone) {
       const CollisionRecord& r = slots_[s].c.record;
@@ -86,8 +92,9 @@ std::int32_t CollisionRecorder::start(const DemSystem& sys, std::uint32_t index,
     const Vec3 arm_i = arm_of_first(pr.radius[i], overlap, n), arm_j = arm_of_second(pr.radius[j], overlap, n);
     v_rel = s.v[i] - s.v[j];
     if (s.has_rotation()) v_rel += cross(s.w[i], arm_i) - cross(s.w[j], arm_j);
-    r.particle_a = i;
-    r.particle_b = j;
+    // the user's numbers, a < b
+    r.particle_a = static_cast<std::int64_t>(std::min(sys.user_id(i), sys.user_id(j)));
+    r.particle_b = static_cast<std::int64_t>(std::max(sys.user_id(i), sys.user_id(j)));
     r.contact_point = s.x[i] + arm_i;
   } else {
     const std::uint32_t i = sys.wall_pairs().first[index], k = sys.wall_pairs().second[index];
@@ -96,7 +103,7 @@ std::int32_t CollisionRecorder::start(const DemSystem& sys, std::uint32_t index,
     const Vec3 arm = -dot(s.x[i] - w.point, n) * n;
     v_rel = s.v[i];
     if (s.has_rotation()) v_rel += cross(s.w[i], arm);
-    r.particle_a = i;
+    r.particle_a = static_cast<std::int64_t>(sys.user_id(i));
     r.particle_b = wall_code(k);
     r.contact_point = s.x[i] + arm;
   }

@@ -2,6 +2,7 @@
 
 #include <hdf5.h>
 
+#include <algorithm>
 #include <cstdio>
 #include <filesystem>
 #include <stdexcept>
@@ -124,6 +125,29 @@ struct Series {
     write_rows(row, count, data);
   }
   void append(const void* data) { append_rows(1, data); }
+  // One time point of a per-particle series ([time, n] or [time, n, 3]) from an array in the system's memory order,
+  // written in the user's order: gathered through `buf` a slab of particles at a time (no full-size copy).
+  template <class T>
+  void append_user_order(const T* data, const DemSystem& sys, std::vector<T>& buf) {
+    if (!sys.reordered()) { append(data); return; }
+    const hsize_t row = dims[0];
+    dims[0] += 1;
+    check(H5Dset_extent(id, dims), "extend");
+    const hsize_t n = dims[1];
+    constexpr hsize_t kSlab = 16384;
+    buf.resize(std::min(n, kSlab));
+    for (hsize_t u0 = 0; u0 < n; u0 += kSlab) {
+      const hsize_t count = std::min(kSlab, n - u0);
+      for (hsize_t u = 0; u < count; ++u) buf[u] = data[sys.index_of(u0 + u)];
+      hsize_t start[3] = {row, u0, 0}, cnt[3] = {1, count, dims[2]};
+      const hid_t fs = H5Dget_space(id);
+      H5Sselect_hyperslab(fs, H5S_SELECT_SET, start, nullptr, cnt, nullptr);
+      const hid_t ms = H5Screate_simple(rank, cnt, nullptr);
+      const herr_t st = H5Dwrite(id, mem_type, ms, fs, H5P_DEFAULT, buf.data());
+      H5Sclose(ms); H5Sclose(fs);
+      check(st, "write");
+    }
+  }
   void close() { if (id >= 0) H5Dclose(id); id = -1; }
 };
 
@@ -199,6 +223,14 @@ std::string read_string_dataset(hid_t loc, const char* name, const std::string& 
 }
 bool exists(hid_t loc, const char* name) { return H5Lexists(loc, name, H5P_DEFAULT) > 0; }
 
+// A per-particle property in the user's order (the system holds it in memory order).
+template <class T>
+std::vector<T> user_order(const DemSystem& sys, const std::vector<T>& a) {
+  std::vector<T> out(a.size());
+  for (std::size_t u = 0; u < a.size(); ++u) out[u] = a[sys.index_of(u)];
+  return out;
+}
+
 // The open collisions of a checkpoint: one row of doubles per record.
 constexpr hsize_t kCollisionDoubles = 10;
 void pack_record(const CollisionRecord& r, double* d) {
@@ -228,6 +260,8 @@ struct ResultWriter::Impl {
   std::vector<double> times;  // saved times (for the sidecar)
   std::size_t particles = 0;
   std::vector<Vec3> zeros;
+  std::vector<Vec3> slab3;  // gathering buffers of append_user_order
+  std::vector<std::uint8_t> slab1;
   std::vector<std::uint8_t> flags;
   std::vector<Series*> all() {
     return {&time, &position, &velocity, &angular_velocity, &active, &e_kin, &e_rot, &e_el, &e_diss, &e_ext,
@@ -325,9 +359,9 @@ ResultWriter::ResultWriter(const std::string& path, const DemSystem& sys, const 
 
     const hsize_t n = sys.state().size();
     const hid_t gp = H5Gcreate2(root, "particles", H5P_DEFAULT, H5P_DEFAULT, H5P_DEFAULT);
-    write_vector_dataset(gp, "radius", sys.props().radius);
-    write_vector_dataset(gp, "mass", sys.props().mass);
-    write_array(gp, "material", H5T_STD_I32LE, H5T_NATIVE_INT, sys.props().material.data(), n);
+    write_vector_dataset(gp, "radius", user_order(sys, sys.props().radius));
+    write_vector_dataset(gp, "mass", user_order(sys, sys.props().mass));
+    write_array(gp, "material", H5T_STD_I32LE, H5T_NATIVE_INT, user_order(sys, sys.props().material).data(), n);
     H5Gclose(gp);
     H5Gclose(H5Gcreate2(root, "energy", H5P_DEFAULT, H5P_DEFAULT, H5P_DEFAULT));
     if (sys.has_bonds()) {
@@ -421,10 +455,11 @@ void ResultWriter::append(double t, const DemSystem& sys) {
   const Energies e = sys.energies();
   m.time.append(&t);
   m.times.push_back(t);
-  m.position.append(s.x.data());
-  m.velocity.append(s.v.data());
-  m.angular_velocity.append(s.has_rotation() ? s.w.data() : m.zeros.data());
-  m.active.append(s.active.data());
+  m.position.append_user_order(s.x.data(), sys, m.slab3);
+  m.velocity.append_user_order(s.v.data(), sys, m.slab3);
+  if (s.has_rotation()) m.angular_velocity.append_user_order(s.w.data(), sys, m.slab3);
+  else m.angular_velocity.append(m.zeros.data());
+  m.active.append_user_order(s.active.data(), sys, m.slab1);
   m.e_kin.append(&e.kinetic_translational);
   m.e_rot.append(&e.kinetic_rotational);
   m.e_el.append(&e.elastic);
@@ -626,6 +661,7 @@ StoredRun read_stored_run(const std::string& path) {
       y.torque = read_vec<Vec3>(c, "torque", D, path);
       y.damping_force = read_vec<Vec3>(c, "damping_force", D, path);
       y.damping_torque = read_vec<Vec3>(c, "damping_torque", D, path);
+      if (exists(c, "order")) y.order = read_vec<std::uint32_t>(c, "order", H5T_NATIVE_UINT32, path);
       cp.integrator_state = read_vec<double>(c, "integrator_state", D, path);
       const auto rows = read_vec<std::int64_t>(c, "open_collision_row", H5T_NATIVE_INT64, path);
       const auto a = read_vec<std::int64_t>(c, "open_collision_a", H5T_NATIVE_INT64, path);

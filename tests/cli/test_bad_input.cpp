@@ -118,6 +118,16 @@ TEST_F(Cli, NegativeFriction) {
   expect_rejected(j, {"interactions[0].rolling_friction", "must be >= 0"});
 }
 
+TEST_F(Cli, NeighborSettings) {
+  json j = valid();
+  j["neighbor"] = {{"reorder_every", -1}};
+  expect_rejected(j, {"neighbor.reorder_every", "must be >= 0"});
+  j["neighbor"] = {{"reorder_every", 2.5}};
+  expect_rejected(j, {"neighbor.reorder_every", "must be an integer"});
+  j["neighbor"] = {{"skin", 0}};
+  expect_rejected(j, {"neighbor.skin", "must be > 0"});
+}
+
 TEST_F(Cli, MaterialPairThatCanMeetWithoutInteraction) {
   json j = valid();
   j["walls"] = {{{"type", "plane"}, {"point", {0, 0, -0.5}}, {"normal", {0, 0, 1}}}};

@@ -133,6 +133,17 @@ json agglomerate(const std::string& integrator) {
 
 TEST(Continue, PeriodicFrictionalGasVerlet) { expect_continue_equals_whole(periodic_gas("verlet"), 0.01, "gas_verlet"); }
 TEST(Continue, PeriodicFrictionalGasRk4) { expect_continue_equals_whole(periodic_gas("arkode:RK4"), 0.004, "gas_rk4"); }
+// Particles re-ordered by cell at every rebuild: the checkpoint keeps the memory order.
+TEST(Continue, PeriodicFrictionalGasVerletReordering) {
+  json j = periodic_gas("verlet");
+  j["neighbor"] = {{"reorder_every", 1}};
+  expect_continue_equals_whole(j, 0.01, "gas_verlet_reorder");
+}
+TEST(Continue, ShatteringAgglomerateRk4Reordering) {
+  json j = agglomerate("arkode:RK4");
+  j["neighbor"]["reorder_every"] = 1;
+  expect_continue_equals_whole(j, 0.004, "agg_rk4_reorder");
+}
 TEST(Continue, ShatteringAgglomerateVerlet) { expect_continue_equals_whole(agglomerate("verlet"), 0.006, "agg_verlet"); }
 TEST(Continue, ShatteringAgglomerateRk4) { expect_continue_equals_whole(agglomerate("arkode:RK4"), 0.004, "agg_rk4"); }
 

@@ -13,7 +13,7 @@ using namespace arkdem;
 using namespace arkdem::test;
 
 namespace {
-Scene frictional_walled_scene() {
+Scene frictional_walled_scene(long reorder_every) {
   // 2 x 2048 particles (fcc 8x8x8, pre-compressed by 0.5 %: two blocks of the force sweep, so the parallel sweep and
   // its cross-block queue run), two radii, friction and rolling resistance, gravity, a floor and a tilted wall.
   json gen1{{"type", "lattice"}, {"packing", "fcc"}, {"counts", {8, 8, 8}}, {"spacing", 1.99e-3},
@@ -29,13 +29,14 @@ Scene frictional_walled_scene() {
          {"walls", {floor_wall(), {{"type", "plane"}, {"point", {0, 0, 0}}, {"normal", {1, 0, 0.2}}}}},
          {"simulator", simulator(0, 1e-3, 1e-3, {0, 0, -9.81})}};
   j["simulator"]["simulation_step"] = {{"fraction_of_recommended", 0.2}};
+  j["neighbor"] = {{"reorder_every", reorder_every}};
   j["simulator"]["end_time"] = 300 * 0.2 * 8.6543e-5 * 0.8;  // about 300 steps
   return make_scene(j);
 }
 
-State run_with(int threads) {
+State run_with(int threads, long reorder_every = 0) {
   omp_set_num_threads(threads);
-  Simulator s(frictional_walled_scene());
+  Simulator s(frictional_walled_scene(reorder_every));
   std::size_t most = 0;
   while (!s.finished()) {
     EXPECT_FALSE(s.step());
@@ -44,6 +45,7 @@ State run_with(int threads) {
   EXPECT_GT(most, 10000u);
   EXPECT_GE(s.system().state().size(), 2 * s.system().block_size());  // two blocks: the parallel sweep and its cross-block queue run
   EXPECT_GT(s.system().rebuilds(), 1u);
+  if (reorder_every) EXPECT_GT(s.system().reorders(), 1u);
   return s.system().state();
 }
 
@@ -51,6 +53,16 @@ bool same_bits(const std::vector<Vec3>& a, const std::vector<Vec3>& b) {
   return a.size() == b.size() && std::memcmp(a.data(), b.data(), a.size() * sizeof(Vec3)) == 0;
 }
 }  // namespace
+
+// The same with the particles re-ordered by cell at every rebuild (the re-ordering is part of the trajectory).
+TEST(Threads, OneAndTwoThreadsBitwiseIdenticalReordering) {
+  const int before = omp_get_max_threads();
+  const State one = run_with(1, 1), two = run_with(2, 1);
+  omp_set_num_threads(before);
+  EXPECT_TRUE(same_bits(one.x, two.x));
+  EXPECT_TRUE(same_bits(one.v, two.v));
+  EXPECT_TRUE(same_bits(one.w, two.w));
+}
 
 TEST(Threads, OneAndTwoThreadsBitwiseIdentical) {
   const int before = omp_get_max_threads();
