@@ -9,6 +9,7 @@
 #include <limits>
 #include <numbers>
 
+#include <malloc.h>
 #include <omp.h>
 
 #include "arkdem/contact/contact.hpp"
@@ -141,12 +142,17 @@ void DemSystem::update_neighbors_with(double max_d2) {
   // The output's history buffer (rewritten by every evaluation) serves as the new list's committed history.
   if (history_) { transfer_history(pairs_, pair_hist_, scratch_, out_.pair_history); std::swap(pair_hist_, out_.pair_history); }
   std::swap(pairs_, scratch_);
-  build_wall_pairs(state_.x, props_.radius, state_.active, scene_.walls, skin_, scratch_);
-  if (history_) { transfer_history(wall_pairs_, wall_hist_, scratch_, out_.wall_history); std::swap(wall_hist_, out_.wall_history); }
-  std::swap(wall_pairs_, scratch_);
+  // Wall pairs through their own scratch list: through scratch_ the wall list would keep the capacity (and resident
+  // pages) of a particle-pair list, a third one.
+  build_wall_pairs(state_.x, props_.radius, state_.active, scene_.walls, skin_, wall_scratch_);
+  if (history_) { transfer_history(wall_pairs_, wall_hist_, wall_scratch_, out_.wall_history); std::swap(wall_hist_, out_.wall_history); }
+  std::swap(wall_pairs_, wall_scratch_);
   if (!history_) { pair_hist_.assign(pairs_.size(), Vec3{}); wall_hist_.assign(wall_pairs_.size(), Vec3{}); }
 
   after_build();
+  // Lists that grew were reallocated; the blocks they left are free but stay resident inside the heap (glibc gives
+  // back only its top), so each growth raised the peak memory by a list: the free pages go back to the system.
+  malloc_trim(0);
 }
 
 void DemSystem::after_build() {
@@ -167,13 +173,13 @@ void DemSystem::after_build() {
     out_.pair_fn.resize(np); out_.pair_ft.resize(np); out_.wall_fn.resize(nw); out_.wall_ft.resize(nw);
   }
   mark_bonded_pairs();
-  // Per-block work space: room for every candidate of the block to touch.
+  // The compaction's room: every candidate of the largest block touching.
   const std::size_t nb = (n + block_ - 1) / block_;
   if (blocks_.size() < nb) blocks_.resize(nb);
+  contact_room_ = 0;
   for (std::size_t b = 0; b < nb; ++b) {
     const std::size_t k0 = b * block_, k1 = std::min(n, k0 + block_);
-    const std::size_t rows = first_offsets_[k1] - first_offsets_[k0];
-    if (blocks_[b].contacts.size() < rows) blocks_[b].contacts.resize(rows + rows / 4);
+    contact_room_ = std::max<std::size_t>(contact_room_, first_offsets_[k1] - first_offsets_[k0]);
   }
   for (std::size_t b = 0; b < nb; ++b) blocks_[b].first_source = b;
   for (std::size_t p = 0; p < np; ++p) {
@@ -209,13 +215,15 @@ void DemSystem::restore_checkpoint(const SystemCheckpoint& c) {
     for (std::uint32_t u : c.order) { need(u < n && !seen[u], "memory order"); seen[u] = 1; }
   }
   {
-    std::vector<std::uint32_t> to(n);
+    const std::vector<std::uint32_t> pos = memory_positions();
+    std::vector<std::uint32_t> to(n), where(n);
     bool same = true;
     for (std::size_t k = 0; k < n; ++k) {
-      to[k] = static_cast<std::uint32_t>(index_of(c.order.empty() ? k : c.order[k]));
+      to[k] = pos[c.order.empty() ? k : c.order[k]];
+      where[to[k]] = static_cast<std::uint32_t>(k);
       same = same && to[k] == k;
     }
-    if (!same) permute_particles(to);
+    if (!same) permute_particles(to, where);
   }
   state_ = c.state;
   shift_ = c.shift;
@@ -371,12 +379,18 @@ void DemSystem::sweep(const StateView& s, double h) {
     bw.nonfinite = bad;
     bw.after = after_ ? (*after_)(k0, k1) : 0.0;
   };
+  if (thread_contacts_.size() < static_cast<std::size_t>(omp_get_max_threads()))
+    thread_contacts_.resize(static_cast<std::size_t>(omp_get_max_threads()));
 #pragma omp parallel if (nb > 1)
   {
     // Each thread sweeps a contiguous range of blocks, and finishes a block at once unless a block of another thread
     // pushes into it; those wait for the barrier. Particle k's sum is the same sequence of additions either way.
     const std::size_t nt = static_cast<std::size_t>(omp_get_num_threads());
     const std::size_t t = static_cast<std::size_t>(omp_get_thread_num());
+    // the compacted contacts of the block being swept (a block's list is not needed once it is swept): one buffer
+    // per thread, grown only when a rebuild made the largest block larger
+    std::vector<std::uint32_t>& contacts = thread_contacts_[t];
+    if (contacts.size() < contact_room_) contacts.resize(contact_room_ + contact_room_ / 4);
     const std::size_t b_lo = nb * t / nt, b_hi = nb * (t + 1) / nt;
     for (std::size_t b = b_lo; b < b_hi; ++b) {
       const std::size_t k0 = b * block_, k1 = std::min(n, k0 + block_);
@@ -394,7 +408,7 @@ void DemSystem::sweep(const StateView& s, double h) {
         if (act[*it]) o.force[*it] += loaded_force_[static_cast<std::size_t>(it - loaded_.begin())];
       // (1) Compaction: a branch-free pass over the candidates.
       const std::uint32_t p0 = first_offsets_[k0], p1 = first_offsets_[k1];
-      std::uint32_t* ct = bw.contacts.data();
+      std::uint32_t* ct = contacts.data();
       std::uint32_t nc = 0;
       for (std::uint32_t p = p0; p < p1; ++p) {
         const std::uint32_t i = first[p], j = second[p];

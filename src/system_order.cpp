@@ -12,30 +12,42 @@ bool DemSystem::reorder_particles() {
   double rmax = 0;
   for (std::size_t i = 0; i < n; ++i)
     if (state_.active[i]) rmax = std::max(rmax, props_.radius[i]);
-  std::vector<std::uint32_t> order;
-  // cells of the list build's size: about one particle each in a packing, and a block of them is compact
-  cell_order(state_.x, state_.active, 2 * rmax + skin_, order);
-  bool same = true;
-  for (std::size_t k = 0; k < n && same; ++k) same = order[k] == k;
-  if (same) return false;
+  if (n < 2 || !(rmax > 0)) return false;
+  // The next build's list buffer is idle until the build that follows: released, so that the re-ordering's own
+  // arrays (a 32-bit user number, a position and a sort key per particle) do not raise the peak memory.
+  scratch_ = PairList{};
   std::vector<std::uint32_t> where(n);
-  for (std::size_t k = 0; k < n; ++k) where[order[k]] = static_cast<std::uint32_t>(k);
-  permute_particles(order);
+  {
+    std::vector<std::uint32_t> order;
+    // cells of the list build's size: about one particle each in a packing
+    cell_order(state_.x, state_.active, 2 * rmax + skin_, order);
+    bool same = true;
+    for (std::size_t k = 0; k < n && same; ++k) same = order[k] == k;
+    if (same) return false;
+    for (std::size_t k = 0; k < n; ++k) where[order[k]] = static_cast<std::uint32_t>(k);
+    permute_particles(order, where);
+  }
   renumber_lists(where);
   return true;
 }
 
-void DemSystem::permute_particles(const std::vector<std::uint32_t>& order) {
+std::vector<std::uint32_t> DemSystem::memory_positions() const {
+  std::vector<std::uint32_t> pos(state_.size());
+  for (std::size_t k = 0; k < pos.size(); ++k) pos[user_id(k)] = static_cast<std::uint32_t>(k);
+  return pos;
+}
+
+void DemSystem::permute_particles(const std::vector<std::uint32_t>& order, const std::vector<std::uint32_t>& where) {
   const std::size_t n = order.size();
-  std::vector<std::uint32_t> where(n);
-  for (std::size_t k = 0; k < n; ++k) where[order[k]] = static_cast<std::uint32_t>(k);
-  permute(state_.x, order); permute(state_.v, order); permute(state_.w, order); permute(state_.active, order);
-  permute(props_.radius, order); permute(props_.mass, order); permute(props_.inv_mass, order);
-  permute(props_.inv_inertia, order); permute(props_.material, order); permute(props_.fixed, order);
-  permute(shift_, order);
+  std::vector<std::uint8_t> done;  // in place, cycle by cycle: no second copy of any array (peak memory)
+  permute(state_.x, order, done); permute(state_.v, order, done); permute(state_.w, order, done);
+  permute(state_.active, order, done);
+  permute(props_.radius, order, done); permute(props_.mass, order, done); permute(props_.inv_mass, order, done);
+  permute(props_.inv_inertia, order, done); permute(props_.material, order, done); permute(props_.fixed, order, done);
+  permute(shift_, order, done);
   // the last evaluation's forces (a rebuild is followed by an evaluation, but forces() stays aligned meanwhile)
-  permute(out_.force, order); permute(out_.torque, order);
-  permute(out_.damping_force, order); permute(out_.damping_torque, order);
+  permute(out_.force, order, done); permute(out_.torque, order, done);
+  permute(out_.damping_force, order, done); permute(out_.damping_torque, order, done);
   // applied loads: ascending positions
   {
     std::vector<std::pair<std::uint32_t, Vec3>> loads;
@@ -49,10 +61,8 @@ void DemSystem::permute_particles(const std::vector<std::uint32_t>& order) {
   for (std::size_t k = 0; k < n; ++k) uid[k] = static_cast<std::uint32_t>(user_id(order[k]));
   bool identity = true;
   for (std::size_t k = 0; k < n && identity; ++k) identity = uid[k] == k;
-  if (identity) { user_id_.clear(); index_of_.clear(); return; }
-  user_id_.swap(uid);
-  index_of_.resize(n);
-  for (std::size_t k = 0; k < n; ++k) index_of_[user_id_[k]] = static_cast<std::uint32_t>(k);
+  if (identity) user_id_.clear();
+  else user_id_.swap(uid);
 }
 
 void DemSystem::renumber_lists(const std::vector<std::uint32_t>& where) {
@@ -93,16 +103,17 @@ void DemSystem::renumber_lists(const std::vector<std::uint32_t>& where) {
     std::fill(start.begin(), start.end(), 0);
     for (std::size_t q = 0; q < nw; ++q) ++start[where[wall_pairs_.first[q]] + 1];
     for (std::size_t k = 0; k < n; ++k) start[k + 1] += start[k];
-    scratch_.first.resize(nw); scratch_.second.resize(nw);
+    PairList& to = wall_scratch_;
+    to.first.resize(nw); to.second.resize(nw);
     std::vector<Vec3>& hist = out_.wall_history;
     hist.resize(nw);
     for (std::size_t q = 0; q < nw; ++q) {
       const std::uint32_t at = start[where[wall_pairs_.first[q]]]++;
-      scratch_.first[at] = where[wall_pairs_.first[q]];
-      scratch_.second[at] = wall_pairs_.second[q];
+      to.first[at] = where[wall_pairs_.first[q]];
+      to.second[at] = wall_pairs_.second[q];
       hist[at] = wall_hist_[q];
     }
-    std::swap(wall_pairs_, scratch_);
+    std::swap(wall_pairs_, to);
     std::swap(wall_hist_, hist);
   }
 }

@@ -100,7 +100,6 @@ struct Push {
 
 // Per-block working set of the force sweep, reused from one evaluation to the next (grown at rebuilds only).
 struct BlockWork {
-  std::vector<std::uint32_t> contacts;  // candidate pairs of the block that touch, in list order
   std::vector<std::uint32_t> push_to;   // particle each queued push goes to
   std::vector<Push> push;
   double elastic = 0, slip = 0, slip_power = 0, power = 0;
@@ -137,9 +136,10 @@ class DemSystem {
   // Memory order. Every per-particle array of the system (state, props, forces, lists) is in memory order, which
   // the system may change at neighbour rebuilds (reorder_every()); results, records and reports use the user's
   // numbering (the scene's particle order). user_id(k): the scene's number of the particle at memory position k;
-  // index_of(u): the memory position of the scene's particle u.
+  // memory_positions()[u]: the memory position of the scene's particle u (computed on each call: the system keeps
+  // one map only, 4 bytes per particle).
   std::size_t user_id(std::size_t k) const { return user_id_.empty() ? k : user_id_[k]; }
-  std::size_t index_of(std::size_t u) const { return index_of_.empty() ? u : index_of_[u]; }
+  std::vector<std::uint32_t> memory_positions() const;
   bool reordered() const { return !user_id_.empty(); }  // false while memory order is the user's
   long reorder_every() const { return reorder_every_; }  // 0: never
   std::size_t reorders() const { return reorders_; }     // re-orderings that moved particles so far
@@ -232,8 +232,9 @@ class DemSystem {
   // Re-orders the particles by cell (before a rebuild's list build): false if the order was already that.
   bool reorder_particles();
   // Moves every per-particle array to the memory order `order` (order[k] = the current position of the particle
-  // that goes to position k): state, props, shifts, last forces, loads, bond ends, user numbers. Not the lists.
-  void permute_particles(const std::vector<std::uint32_t>& order);
+  // that goes to position k; where = its inverse): state, props, shifts, last forces, loads, bond ends, user
+  // numbers. Not the lists.
+  void permute_particles(const std::vector<std::uint32_t>& order, const std::vector<std::uint32_t>& where);
   // The lists and their committed histories renumbered by `where` (where[old] = new position), kept sorted; a pair
   // whose ends swap order has its tangential history reversed (it is the second particle's slip relative to the
   // first).
@@ -258,6 +259,9 @@ class DemSystem {
   std::vector<Vec3> pair_hist_, wall_hist_;
   std::vector<std::uint32_t> first_offsets_, wall_offsets_;  // row starts per particle
   std::vector<BlockWork> blocks_;                             // per block, reused
+  // per thread: the touching candidate pairs of the block it sweeps, in list order (room for contact_room_)
+  std::vector<std::vector<std::uint32_t>> thread_contacts_;
+  std::size_t contact_room_ = 0;  // candidates of the largest block
   std::vector<Vec3f> x_at_build_;
   double build_slack_ = 0;
   std::size_t rebuilds_ = 0;
@@ -269,7 +273,7 @@ class DemSystem {
   std::size_t block_ = 1024;  // sweep_block_size(n)
   bool build_width_only_ = false;
   const BlockPass* after_ = nullptr;  // during compute_forces(h, after) only
-  std::vector<std::uint32_t> user_id_, index_of_;  // memory position <-> user number (empty: the same)
+  std::vector<std::uint32_t> user_id_;  // user number of each memory position (empty: the same)
   long reorder_every_ = 0;
   std::size_t reorders_ = 0;
   std::vector<BondEnds> bond_ends_;    // per bond, memory positions
@@ -281,7 +285,7 @@ class DemSystem {
   std::vector<std::uint64_t> bonded_keys_;  // (i << 32 | j) of intact bonds, sorted
   std::vector<std::uint8_t> pair_bonded_;   // per candidate pair
   std::vector<BondResult> bond_results_;    // scratch: per-bond results before their ordered application
-  PairList scratch_;
+  PairList scratch_, wall_scratch_;  // the next builds' lists (capacity kept)
   CellGridWork grid_work_;  // the list build's buffers, kept between rebuilds
 };
 

@@ -87,7 +87,7 @@ struct Series {
     int k = 1;
     for (hsize_t t : tail) {
       dims[k] = t; maxd[k] = t;
-      chunk[k] = (k == 1) ? std::max<hsize_t>(1, std::min<hsize_t>(t, 32768)) : t;
+      chunk[k] = (k == 1) ? std::max<hsize_t>(1, std::min<hsize_t>(t, kChunkParticles)) : t;
       ++k;
     }
     if (rank == 1) chunk[0] = std::max<hsize_t>(rows, 1024);
@@ -95,13 +95,34 @@ struct Series {
     const hid_t sp = H5Screate_simple(rank, dims, maxd);
     const hid_t pl = H5Pcreate(H5P_DATASET_CREATE);
     H5Pset_chunk(pl, rank, chunk);
-    id = check_id(H5Dcreate2(loc, name, file_type, sp, H5P_DEFAULT, pl, H5P_DEFAULT), name);
-    H5Pclose(pl); H5Sclose(sp);
+    const hid_t ap = access(rank, chunk[0]);
+    id = check_id(H5Dcreate2(loc, name, file_type, sp, H5P_DEFAULT, pl, ap), name);
+    H5Pclose(ap); H5Pclose(pl); H5Sclose(sp);
   }
+  // A series of one time point per chunk row ([time, n] or [time, n, 3]) is written whole chunks at a time: no chunk
+  // cache (it would hold a chunk of every such series, 0.8 MB each, for nothing). The others keep HDF5's default.
+  static hid_t access(int rank, hsize_t chunk_rows) {
+    const hid_t ap = H5Pcreate(H5P_DATASET_ACCESS);
+    if (rank >= 2 && chunk_rows == 1) H5Pset_chunk_cache(ap, 0, 0, 1.0);
+    return ap;
+  }
+  static constexpr hsize_t kChunkParticles = 32768;  // chunk length along the particle axis
   // An existing series of a file being continued.
   void open(hid_t loc, const char* name, hid_t mtype) {
     mem_type = mtype;
-    id = check_id(H5Dopen2(loc, name, H5P_DEFAULT), name);
+    hsize_t chunk_rows = 0;
+    {
+      const hid_t d = check_id(H5Dopen2(loc, name, H5P_DEFAULT), name);
+      const hid_t cp = H5Dget_create_plist(d);
+      hsize_t chunk[3] = {0, 0, 0};
+      rank = H5Pget_chunk(cp, 3, chunk);
+      chunk_rows = chunk[0];
+      H5Pclose(cp);
+      H5Dclose(d);
+    }
+    const hid_t ap = access(rank, chunk_rows);
+    id = check_id(H5Dopen2(loc, name, ap), name);
+    H5Pclose(ap);
     const hid_t sp = H5Dget_space(id);
     rank = H5Sget_simple_extent_ndims(sp);
     H5Sget_simple_extent_dims(sp, dims, nullptr);
@@ -128,17 +149,17 @@ struct Series {
   // One time point of a per-particle series ([time, n] or [time, n, 3]) from an array in the system's memory order,
   // written in the user's order: gathered through `buf` a slab of particles at a time (no full-size copy).
   template <class T>
-  void append_user_order(const T* data, const DemSystem& sys, std::vector<T>& buf) {
-    if (!sys.reordered()) { append(data); return; }
+  void append_user_order(const T* data, const std::vector<std::uint32_t>& pos, std::vector<T>& buf) {
+    if (pos.empty()) { append(data); return; }
     const hsize_t row = dims[0];
     dims[0] += 1;
     check(H5Dset_extent(id, dims), "extend");
     const hsize_t n = dims[1];
-    constexpr hsize_t kSlab = 16384;
+    constexpr hsize_t kSlab = kChunkParticles;  // whole chunks
     buf.resize(std::min(n, kSlab));
     for (hsize_t u0 = 0; u0 < n; u0 += kSlab) {
       const hsize_t count = std::min(kSlab, n - u0);
-      for (hsize_t u = 0; u < count; ++u) buf[u] = data[sys.index_of(u0 + u)];
+      for (hsize_t u = 0; u < count; ++u) buf[u] = data[pos[u0 + u]];
       hsize_t start[3] = {row, u0, 0}, cnt[3] = {1, count, dims[2]};
       const hid_t fs = H5Dget_space(id);
       H5Sselect_hyperslab(fs, H5S_SELECT_SET, start, nullptr, cnt, nullptr);
@@ -226,8 +247,10 @@ bool exists(hid_t loc, const char* name) { return H5Lexists(loc, name, H5P_DEFAU
 // A per-particle property in the user's order (the system holds it in memory order).
 template <class T>
 std::vector<T> user_order(const DemSystem& sys, const std::vector<T>& a) {
+  if (!sys.reordered()) return a;
+  const std::vector<std::uint32_t> pos = sys.memory_positions();
   std::vector<T> out(a.size());
-  for (std::size_t u = 0; u < a.size(); ++u) out[u] = a[sys.index_of(u)];
+  for (std::size_t u = 0; u < a.size(); ++u) out[u] = a[pos[u]];
   return out;
 }
 
@@ -455,11 +478,13 @@ void ResultWriter::append(double t, const DemSystem& sys) {
   const Energies e = sys.energies();
   m.time.append(&t);
   m.times.push_back(t);
-  m.position.append_user_order(s.x.data(), sys, m.slab3);
-  m.velocity.append_user_order(s.v.data(), sys, m.slab3);
-  if (s.has_rotation()) m.angular_velocity.append_user_order(s.w.data(), sys, m.slab3);
+  // memory position of each user number (empty: the same order)
+  const std::vector<std::uint32_t> pos = sys.reordered() ? sys.memory_positions() : std::vector<std::uint32_t>{};
+  m.position.append_user_order(s.x.data(), pos, m.slab3);
+  m.velocity.append_user_order(s.v.data(), pos, m.slab3);
+  if (s.has_rotation()) m.angular_velocity.append_user_order(s.w.data(), pos, m.slab3);
   else m.angular_velocity.append(m.zeros.data());
-  m.active.append_user_order(s.active.data(), sys, m.slab1);
+  m.active.append_user_order(s.active.data(), pos, m.slab1);
   m.e_kin.append(&e.kinetic_translational);
   m.e_rot.append(&e.kinetic_rotational);
   m.e_el.append(&e.elastic);

@@ -61,7 +61,13 @@ json gas(std::size_t n, bool periodic, long reorder_every, unsigned seed = 7) {
   return j;
 }
 
-Vec3 at_user(const DemSystem& s, const std::vector<Vec3>& a, std::size_t u) { return a[s.index_of(u)]; }
+// A per-particle array in the scene's numbering.
+std::vector<Vec3> in_user_order(const DemSystem& s, const std::vector<Vec3>& a) {
+  const std::vector<std::uint32_t> pos = s.memory_positions();
+  std::vector<Vec3> out(a.size());
+  for (std::size_t u = 0; u < a.size(); ++u) out[u] = a[pos[u]];
+  return out;
+}
 
 // Committed pair histories by the users' numbers (lower, higher), oriented as the lower number's partner's slip
 // relative to it: the same quantity whatever the memory order.
@@ -93,10 +99,12 @@ void expect_same_run(const json& never, const json& every, const std::string& ta
     ASSERT_FALSE(b.step()) << tag;
     ++steps;
     const DemSystem &sa = a.system(), &sb = b.system();
+    const std::vector<Vec3> xb = in_user_order(sb, sb.state().x), vb = in_user_order(sb, sb.state().v),
+                            wb = in_user_order(sb, sb.state().w);
     for (std::size_t u = 0; u < n; ++u) {
-      dx = std::max(dx, max_abs_diff(sa.state().x[u], at_user(sb, sb.state().x, u)));
-      dv = std::max(dv, max_abs_diff(sa.state().v[u], at_user(sb, sb.state().v, u)));
-      dw = std::max(dw, max_abs_diff(sa.state().w[u], at_user(sb, sb.state().w, u)));
+      dx = std::max(dx, max_abs_diff(sa.state().x[u], xb[u]));
+      dv = std::max(dv, max_abs_diff(sa.state().v[u], vb[u]));
+      dw = std::max(dw, max_abs_diff(sa.state().w[u], wb[u]));
     }
     if (steps % 10 == 0) {
       const auto ha = histories_by_user(sa), hb = histories_by_user(sb);
@@ -151,6 +159,14 @@ TEST(Reorder, CellOrderIsAPermutationByCell) {
     return std::make_tuple(active[i] ? 0 : 1, active[i] ? c(1) : 0, active[i] ? c(2) : 0, active[i] ? c(0) : 0, i);
   };
   for (std::size_t k = 1; k < n; ++k) EXPECT_LT(key(order[k - 1]), key(order[k])) << "at " << k;
+  // A cubic lattice numbered x fastest (as the lattice generator numbers it), one particle per cell: equal extents
+  // keep z slowest, so its order is kept.
+  std::vector<Vec3> lattice;
+  for (int k = 0; k < 6; ++k)
+    for (int j = 0; j < 6; ++j)
+      for (int i = 0; i < 6; ++i) lattice.push_back({i + 0.5, j + 0.5, k + 0.5});  // unit cells: exact arithmetic
+  cell_order(lattice, std::vector<std::uint8_t>(lattice.size(), 1), 1.0, order);
+  for (std::size_t k = 0; k < lattice.size(); ++k) EXPECT_EQ(order[k], k);
 }
 
 TEST(Reorder, ListsEqualBruteForceAfterReordering) {
@@ -160,10 +176,11 @@ TEST(Reorder, ListsEqualBruteForceAfterReordering) {
     ASSERT_TRUE(s.reordered()) << "the user's order is random in space: the first build must move particles";
     // every memory position holds the scene particle its user number names
     const Scene scene = make_scene(gas(1500, periodic, 1));
+    const std::vector<std::uint32_t> pos = s.memory_positions();
     for (std::size_t u = 0; u < scene.particles.size(); ++u) {
-      ASSERT_EQ(s.user_id(s.index_of(u)), u);
-      EXPECT_EQ(max_abs_diff(at_user(s, s.state().x, u), scene.particles[u].position), 0.0) << u;
-      EXPECT_EQ(s.props().radius[s.index_of(u)], scene.particles[u].radius) << u;
+      ASSERT_EQ(s.user_id(pos[u]), u);
+      EXPECT_EQ(max_abs_diff(s.state().x[pos[u]], scene.particles[u].position), 0.0) << u;
+      EXPECT_EQ(s.props().radius[pos[u]], scene.particles[u].radius) << u;
     }
     std::size_t checked = 0, last = 0, pairs = 0;
     while (true) {  // the list of every build (the first one before any step)
@@ -223,7 +240,8 @@ TEST(Reorder, BondsFollowTheirParticles) {
     EXPECT_EQ(sb.user_id(sb.bond_ends()[k].i), sa.bond_ends()[k].i);
     EXPECT_EQ(sb.user_id(sb.bond_ends()[k].j), sa.bond_ends()[k].j);
   }
-  for (std::size_t u = 0; u < sa.state().size(); ++u) dx = std::max(dx, max_abs_diff(sa.state().x[u], at_user(sb, sb.state().x, u)));
+  const std::vector<Vec3> xb = in_user_order(sb, sb.state().x);
+  for (std::size_t u = 0; u < sa.state().size(); ++u) dx = std::max(dx, max_abs_diff(sa.state().x[u], xb[u]));
   EXPECT_GT(broken, 10u) << "the agglomerate must shatter";
   EXPECT_LT(df, 1e-6 * fmax);
   EXPECT_LT(dx, 1e-12);
@@ -252,12 +270,13 @@ TEST(Reorder, ResultFileAndCollisionsInTheUsersOrder) {
     const std::vector<double> w = read_doubles(f, "particles/angular_velocity");
     const std::size_t n = scene.particles.size(), last = x.size() / (3 * n) - 1;
     ASSERT_EQ(r.size(), n);
+    const std::vector<Vec3> xs = in_user_order(s, s.state().x), ws = in_user_order(s, s.state().w);
     for (std::size_t u = 0; u < n; ++u) {
       EXPECT_EQ(r[u], scene.particles[u].radius) << u;
       for (int c = 0; c < 3; ++c) {
         EXPECT_EQ(x[3 * u + c], scene.particles[u].position[c]) << "initial position of " << u;
-        EXPECT_EQ(x[(last * n + u) * 3 + c], at_user(s, s.state().x, u)[c]) << "final position of " << u;
-        EXPECT_EQ(w[(last * n + u) * 3 + c], at_user(s, s.state().w, u)[c]) << "final angular velocity of " << u;
+        EXPECT_EQ(x[(last * n + u) * 3 + c], xs[u][c]) << "final position of " << u;
+        EXPECT_EQ(w[(last * n + u) * 3 + c], ws[u][c]) << "final angular velocity of " << u;
       }
     }
     final_x[k].assign(x.begin() + static_cast<long>(last * n * 3), x.end());

@@ -12,18 +12,29 @@
 namespace arkdem {
 
 // order[k] = the particle that goes to memory position k: active particles by their cell (edge `cell`, counted from
-// the lowest active position; cells in raster order, the axis of the largest extent slowest, the smallest fastest),
-// ties in their current order; inactive particles last, in their current order. Deterministic.
+// the lowest active position; cells in raster order, the axis of the largest extent slowest, the smallest fastest,
+// equal extents z before y before x), particles of one cell in their current order; inactive particles last, in their current order. Deterministic.
 void cell_order(const std::vector<Vec3>& x, const std::vector<std::uint8_t>& active, double cell,
                 std::vector<std::uint32_t>& order);
 
-// a_new[k] = a[order[k]]; an empty array (a quantity the scene does not use) stays empty.
+// a_new[k] = a[order[k]], in place (cycle by cycle; `done` is scratch, one byte per element); an empty array (a
+// quantity the scene does not use) stays empty.
 template <class T>
-void permute(std::vector<T>& a, const std::vector<std::uint32_t>& order) {
+void permute(std::vector<T>& a, const std::vector<std::uint32_t>& order, std::vector<std::uint8_t>& done) {
   if (a.empty()) return;
-  std::vector<T> b(order.size());
-  for (std::size_t k = 0; k < order.size(); ++k) b[k] = a[order[k]];
-  a.swap(b);
+  done.assign(order.size(), 0);
+  for (std::size_t k = 0; k < order.size(); ++k) {
+    if (done[k]) continue;
+    const T first = a[k];
+    std::size_t j = k;
+    while (true) {  // position j takes what was at order[j]
+      done[j] = 1;
+      const std::size_t from = order[j];
+      if (from == k) { a[j] = first; break; }
+      a[j] = a[from];
+      j = from;
+    }
+  }
 }
 
 }  // namespace arkdem
