@@ -619,11 +619,13 @@ void ResultWriter::finish(const RunSummary& r, const RunCheckpoint* checkpoint, 
     write_checkpoint(m.file, *checkpoint, *sys);
   }
   m.close();
+  // The sidecar first (write_xdmf writes aside and renames), then the result: whoever sees the result sees its
+  // sidecar complete (a snapshot watched for by a script or the run-control tests, ParaView).
+  write_xdmf(xdmf_path(), std::filesystem::path(path_).filename().string(), m.particles, m.times);
   std::error_code ec;
   std::filesystem::rename(partial_, path_, ec);
   if (ec) throw std::runtime_error(path_ + ": cannot move the finished result into place: " + ec.message());
   finished_ = true;
-  write_xdmf(xdmf_path(), std::filesystem::path(path_).filename().string(), m.particles, m.times);
 }
 
 StoredRun read_stored_run(const std::string& path) {
