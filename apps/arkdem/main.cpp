@@ -100,9 +100,12 @@ int execute(arkdem::Simulator& sim, arkdem::ResultWriter& writer, const std::str
   }
   const auto& sys = sim.system();
   if (!quiet) {
-    std::printf("arkdem %s: %s%zu particles, %zu walls, %s%s, dt = %.4e s, %llu steps to t = %.4e s, skin %.4g m, "
-                "%d thread(s), contact kernel %d lane(s)%s\n", arkdem::kVersion, what, sys.state().size(), sc.walls.size(),
-                sc.simulator.integrator.name.c_str(), sc.simulator.integrator.adaptive ? " (adaptive)" : "",
+    const std::string order = sys.reorder_every() > 0
+                                  ? "re-ordered by cell every " + std::to_string(sys.reorder_every()) + " rebuilds"
+                                  : "in scene order";
+    std::printf("arkdem %s: %s%zu particles (%s), %zu walls, %s%s, dt = %.4e s, %llu steps to t = %.4e s, skin %.4g m, "
+                "%d thread(s), contact kernel %d lane(s)%s\n", arkdem::kVersion, what, sys.state().size(), order.c_str(),
+                sc.walls.size(), sc.simulator.integrator.name.c_str(), sc.simulator.integrator.adaptive ? " (adaptive)" : "",
                 sim.step_size(), static_cast<unsigned long long>(sim.total_steps() - sim.steps_done()),
                 sc.simulator.end_time, sys.skin(), omp_get_max_threads(), sys.kernel_lanes(),
                 opts.key_pressed ? "; p pauses" : "");
