@@ -101,7 +101,9 @@ void expect_same_run(const json& never, const json& every, const std::string& ta
     const DemSystem &sa = a.system(), &sb = b.system();
     const std::vector<Vec3> xb = in_user_order(sb, sb.state().x), vb = in_user_order(sb, sb.state().v),
                             wb = in_user_order(sb, sb.state().w);
+    const std::vector<std::uint32_t> pos = sb.memory_positions();
     for (std::size_t u = 0; u < n; ++u) {
+      ASSERT_EQ(sa.state().active[u], sb.state().active[pos[u]]) << tag << ": particle " << u << " at step " << steps;
       dx = std::max(dx, max_abs_diff(sa.state().x[u], xb[u]));
       dv = std::max(dv, max_abs_diff(sa.state().v[u], vb[u]));
       dw = std::max(dw, max_abs_diff(sa.state().w[u], wb[u]));
@@ -129,6 +131,8 @@ void expect_same_run(const json& never, const json& every, const std::string& ta
   const Energies ea = a.system().energies(), eb = b.system().energies();
   EXPECT_NEAR(ea.dissipated, eb.dissipated, 1e-9 * ea.dissipated) << tag;
   EXPECT_NEAR(ea.kinetic_translational, eb.kinetic_translational, 1e-9 * ea.kinetic_translational) << tag;
+  EXPECT_NEAR(ea.external_work, eb.external_work, 1e-9 * std::fabs(ea.external_work) + 1e-18) << tag;
+  EXPECT_NEAR(ea.removed, eb.removed, 1e-9 * ea.removed + 1e-18) << tag;
 }
 
 }  // namespace
@@ -205,6 +209,24 @@ TEST(Reorder, ListsEqualBruteForceAfterReordering) {
 TEST(Reorder, SameTrajectoryInTheUsersOrderVerlet) {
   expect_same_run(gas(1500, false, 0), gas(1500, false, 1), "walled", 1000);
   expect_same_run(gas(1500, true, 0), gas(1500, true, 1), "periodic", 1000);
+}
+
+// Applied loads, fixed particles and particles leaving the domain (inactive ones go last in memory) follow too.
+TEST(Reorder, LoadsFixedParticlesAndTheDomainFollow) {
+  json never = gas(1500, false, 0), every = gas(1500, false, 1);
+  for (json* j : {&never, &every}) {
+    json& ps = (*j)["particles"];
+    for (std::size_t k = 0; k < 100; ++k) ps[k]["force"] = {0, 0, 2e-5 * (k % 2 ? 1.0 : -1.0)};  // N, ~ its weight
+    for (std::size_t k = 100; k < 150; ++k) { ps[k]["fixed"] = true; ps[k].erase("velocity"); }
+    (*j)["simulator"]["simulation_domain"] = {{"min", {-1, -1, -1}}, {"max", {1, 1, 0.0285}}};
+  }
+  Simulator probe(make_scene(every));
+  std::size_t left = 0;
+  while (!probe.finished()) { ASSERT_FALSE(probe.step()); }
+  for (auto a : probe.system().state().active) left += !a;
+  EXPECT_GT(left, 20u) << "particles must leave the domain";
+  EXPECT_GT(probe.system().energies().removed, 0.0);
+  expect_same_run(never, every, "loads", 1000);
 }
 
 TEST(Reorder, SameTrajectoryInTheUsersOrderRk4) {
