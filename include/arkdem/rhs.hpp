@@ -66,8 +66,9 @@ struct ForceOutput {
   double slip = 0;     // J lost to Coulomb slip in this evaluation (history advanced over h)
   double power = 0;    // W, dissipation rate (viscous, rolling, sliding; the RK formulation; 0 unless requested)
   double max_overlap_ratio = 0;  // max overlap / smaller radius
+  // memory positions (DemSystem::user_id() gives the scene's numbers)
   std::int64_t max_overlap_particle = -1;
-  std::int64_t nonfinite_particle = -1;  // lowest-numbered active particle with a non-finite x, v, w or force
+  std::int64_t nonfinite_particle = -1;  // the first active particle in memory with a non-finite x, v, w or force
   std::size_t touching = 0;        // contacts with positive overlap (particle and wall)
   std::size_t touching_pairs = 0;  // of which particle-particle
   std::size_t shortened = 0;       // springs shortened by the Coulomb limit in this evaluation

@@ -244,11 +244,11 @@ std::string read_string_dataset(hid_t loc, const char* name, const std::string& 
 }
 bool exists(hid_t loc, const char* name) { return H5Lexists(loc, name, H5P_DEFAULT) > 0; }
 
-// A per-particle property in the user's order (the system holds it in memory order).
+// A per-particle property in the user's order: `pos` = DemSystem::memory_positions(), empty when the memory order
+// is the user's.
 template <class T>
-std::vector<T> user_order(const DemSystem& sys, const std::vector<T>& a) {
-  if (!sys.reordered()) return a;
-  const std::vector<std::uint32_t> pos = sys.memory_positions();
+std::vector<T> user_order(const std::vector<std::uint32_t>& pos, const std::vector<T>& a) {
+  if (pos.empty()) return a;
   std::vector<T> out(a.size());
   for (std::size_t u = 0; u < a.size(); ++u) out[u] = a[pos[u]];
   return out;
@@ -382,9 +382,10 @@ ResultWriter::ResultWriter(const std::string& path, const DemSystem& sys, const 
 
     const hsize_t n = sys.state().size();
     const hid_t gp = H5Gcreate2(root, "particles", H5P_DEFAULT, H5P_DEFAULT, H5P_DEFAULT);
-    write_vector_dataset(gp, "radius", user_order(sys, sys.props().radius));
-    write_vector_dataset(gp, "mass", user_order(sys, sys.props().mass));
-    write_array(gp, "material", H5T_STD_I32LE, H5T_NATIVE_INT, user_order(sys, sys.props().material).data(), n);
+    const std::vector<std::uint32_t> pos = sys.reordered() ? sys.memory_positions() : std::vector<std::uint32_t>{};
+    write_vector_dataset(gp, "radius", user_order(pos, sys.props().radius));
+    write_vector_dataset(gp, "mass", user_order(pos, sys.props().mass));
+    write_array(gp, "material", H5T_STD_I32LE, H5T_NATIVE_INT, user_order(pos, sys.props().material).data(), n);
     H5Gclose(gp);
     H5Gclose(H5Gcreate2(root, "energy", H5P_DEFAULT, H5P_DEFAULT, H5P_DEFAULT));
     if (sys.has_bonds()) {
