@@ -10,6 +10,7 @@
 #include <cmath>
 #include <filesystem>
 #include <fstream>
+#include <limits>
 #include <map>
 #include <random>
 #include <sstream>
@@ -316,4 +317,16 @@ TEST(Reorder, ResultFileAndCollisionsInTheUsersOrder) {
   double dx = 0;
   for (std::size_t q = 0; q < final_x[0].size(); ++q) dx = std::max(dx, std::fabs(final_x[0][q] - final_x[1][q]));
   EXPECT_LT(dx, 1e-12);
+}
+
+// An instability names the particle by the scene's number, whatever its memory position.
+TEST(Reorder, InstabilityReportNamesTheScenesParticle) {
+  Simulator sim(make_scene(gas(1500, false, 1)));
+  ASSERT_TRUE(sim.system().reordered());
+  const std::size_t u = 777, k = sim.system().memory_positions()[u];
+  ASSERT_NE(k, u) << "pick a particle that moved in memory";
+  sim.system().state().v[k].y = std::numeric_limits<double>::quiet_NaN();
+  const auto bad = sim.step();
+  ASSERT_TRUE(bad);
+  EXPECT_EQ(bad->particle, static_cast<std::int64_t>(u)) << bad->message();
 }
