@@ -37,6 +37,19 @@ for scene, th in sorted({(k[0], k[1]) for k in runs}, key=lambda k: (k[0].starts
     kind = "dense" if scene.startswith("dense") else "dilute"
     series[("arkdem", th, kind)].append((n, rate(a)))
     series[("LIGGGHTS", th, kind)].append((n, rate(l)))
+# Two-thread speed-up per code: the 1- and 2-thread runs of one repetition are minutes apart (the script alternates
+# them), so each repetition gives a ratio; the median of those ratios, and their range.
+reps_of = defaultdict(dict)
+for row in csv.DictReader(open(path)):
+    reps_of[(row["scene"], row["code"], int(row["threads"]))][row["rep"]] = float(row["loop_s"])
+print("two-thread speed-up, median of the per-repetition ratios t(1 thread) / t(2 threads) (range):")
+for scene in sorted({k[0] for k in runs}, key=lambda s: (s.startswith("dense"), SIZES[s])):
+    cells = []
+    for code in ("arkdem", "liggghts"):
+        one, two = reps_of.get((scene, code, 1), {}), reps_of.get((scene, code, 2), {})
+        ratios = [one[r] / two[r] for r in one if r in two and two[r] > 0]
+        cells.append(f"{code} {median(ratios):.2f} ({min(ratios):.2f}-{max(ratios):.2f})" if ratios else f"{code} -")
+    print(f"{scene:>9}   " + "   ".join(cells))
 fig, ax = plt.subplots(figsize=(6.5, 4))
 for (code, th, kind), pts in sorted(series.items()):
     ax.plot([p[0] for p in pts], [p[1] for p in pts], ("o-" if code == "arkdem" else "s--") if kind == "dilute" else

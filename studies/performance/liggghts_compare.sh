@@ -1,7 +1,8 @@
 #!/usr/bin/env bash
 # arkdem against LIGGGHTS on the peer scene (physics-references.md), the two codes alternated, REPS repetitions,
 # medians and ranges of the loop time, particle-steps/s, the ratio arkdem/LIGGGHTS, and the final particle contacts
-# per particle of both (they must agree within 10 %: the check that the scenes are the same).
+# per particle of both (they must agree within 10 %: the check that the scenes are the same), and each code's
+# two-thread speed-up from the 1- and 2-thread runs of the same repetition.
 # usage: studies/performance/liggghts_compare.sh [REPS] [STEPS] [SIZES...]
 #   sizes: 1e3 1e4 1e5 1e6 (the lattice start), dense1e4 dense1e5 (the settled beds of ../shared/data);
 #   default 1e3 1e4 1e5 dense1e4 dense1e5
@@ -55,8 +56,9 @@ for size in "${sizes[@]}"; do
   else
     /usr/bin/python3 studies/performance/peer_scene.py "$nx" "$ny" "$nz" "$steps" verlet > "$tmp/s.json"
   fi
-  for th in 1 2; do
-    for rep in $(seq "$reps"); do
+  # one and two threads alternated within each repetition: the speed-up pairs runs minutes apart at most
+  for rep in $(seq "$reps"); do
+    for th in 1 2; do
       out=$("$exe" run "$tmp/s.json" -o "$tmp/r.h5" --overwrite --threads "$th")
       t=$(sed -n 's/.*loop wall time: \([0-9.]*\) s.*/\1/p' <<<"$out")
       c=$(sed -n 's/.*(\([0-9.]*\) particle contacts per particle).*/\1/p' <<<"$out")
