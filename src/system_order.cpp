@@ -15,8 +15,9 @@ bool DemSystem::reorder_particles() {
   if (n < 2 || !(rmax > 0)) return false;
   // The next build's list buffer is idle until the build that follows: released, so that the re-ordering's own
   // arrays (a 32-bit user number, a position and a sort key per particle) do not raise the peak memory.
+  // (Released before the sort, whose keys are the largest of those arrays, even if the order turns out unchanged.)
   scratch_ = PairList{};
-  std::vector<std::uint32_t> where(n);
+  std::vector<std::uint32_t> where;
   {
     std::vector<std::uint32_t> order;
     // cells of the list build's size: about one particle each in a packing
@@ -24,6 +25,7 @@ bool DemSystem::reorder_particles() {
     bool same = true;
     for (std::size_t k = 0; k < n && same; ++k) same = order[k] == k;
     if (same) return false;
+    where.resize(n);
     for (std::size_t k = 0; k < n; ++k) where[order[k]] = static_cast<std::uint32_t>(k);
     permute_particles(order, where);
   }

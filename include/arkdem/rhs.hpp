@@ -84,7 +84,8 @@ inline std::size_t sweep_block_size(std::size_t n) { return n >= 65536 ? 4096 : 
 // Re-ordering of the particles in memory by cell (neighbor/reorder.hpp), unless the scene says otherwise
 // (`"neighbor": {"reorder_every": K}`): from this many particles on (below, a system fits in cache and its user
 // order is kept, which keeps small test scenes' memory order the scene's), at the first build and then every
-// kReorderEveryDefault rebuilds (particles drift from their cells slowly; a re-ordering costs about one rebuild).
+// kReorderEveryDefault rebuilds (particles drift from their cells slowly; the re-ordering's sort costs about a tenth of a
+// rebuild: 2.5 ms against 22 ms at 1e5, docs/performance.md).
 inline constexpr std::size_t kReorderMinParticles = 4096;
 inline constexpr long kReorderEveryDefault = 20;
 
