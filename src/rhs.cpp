@@ -3,6 +3,8 @@
 #include <stdexcept>
 
 #include <algorithm>
+#include <array>
+#include <bit>
 #include <cmath>
 #include <cstring>
 #include <type_traits>
@@ -137,6 +139,14 @@ void DemSystem::update_neighbors_with(double max_d2) {
   }
   // |x - float(x)| <= |x| 2^-24 per component; twice that bound in the norm (both ends of 2 max|dx|), with margin
   build_slack_ = 4.0 * std::sqrt(3.0) * x_max * std::ldexp(1.0, -24);
+  // The large buffers' addresses, to see whether the rebuild reallocated one (below).
+  auto buffers = [this] {
+    std::array<const void*, 8> b{pairs_.first.data(), pairs_.second.data(), scratch_.first.data(), scratch_.second.data(),
+                                 pair_hist_.data(), out_.pair_history.data(), out_.pair_touch.data(), first_offsets_.data()};
+    std::sort(b.begin(), b.end());
+    return b;
+  };
+  const auto buffers_before = buffers();
   // Particle pairs: history follows the pair across the rebuild.
   build_pairs_cell_grid(state_.x, props_.radius, state_.active, skin_, scratch_, box_, &grid_work_);
   // The output's history buffer (rewritten by every evaluation) serves as the new list's committed history.
@@ -151,8 +161,10 @@ void DemSystem::update_neighbors_with(double max_d2) {
 
   after_build();
   // Lists that grew were reallocated; the blocks they left are free but stay resident inside the heap (glibc gives
-  // back only its top), so each growth raised the peak memory by a list: the free pages go back to the system.
-  malloc_trim(0);
+  // back only its top), so each growth raised the peak memory by a list: the free pages go back to the system. Only
+  // then: a trim at every rebuild cost up to 20 % of the 1e4 lattice run (the pages it gives back are faulted in
+  // again).
+  if (buffers() != buffers_before) malloc_trim(0);
 }
 
 void DemSystem::after_build() {
@@ -181,10 +193,17 @@ void DemSystem::after_build() {
     const std::size_t k0 = b * block_, k1 = std::min(n, k0 + block_);
     contact_room_ = std::max<std::size_t>(contact_room_, first_offsets_[k1] - first_offsets_[k0]);
   }
+  // The earliest block reaching each block: block by block through its rows (the block size is a power of two:
+  // a shift, not a division per pair; the divisions were most of this function's time).
+  const int shift = std::countr_zero(block_);
   for (std::size_t b = 0; b < nb; ++b) blocks_[b].first_source = b;
-  for (std::size_t p = 0; p < np; ++p) {
-    const std::size_t bi = pairs_.first[p] / block_, bj = pairs_.second[p] / block_;
-    blocks_[bj].first_source = std::min(blocks_[bj].first_source, bi);
+  const std::uint32_t* second = pairs_.second.data();
+  for (std::size_t bi = 0; bi < nb; ++bi) {
+    const std::size_t k0 = bi * block_, k1 = std::min(n, k0 + block_);
+    for (std::uint32_t p = first_offsets_[k0], p1 = first_offsets_[k1]; p < p1; ++p) {
+      std::size_t& src = blocks_[second[p] >> shift].first_source;
+      src = std::min(src, bi);
+    }
   }
 }
 
@@ -324,6 +343,36 @@ bool dispatch_avx2() {
 inline bool finite3(const Vec3& a) { return std::isfinite(a.x) && std::isfinite(a.y) && std::isfinite(a.z); }
 }  // namespace
 
+// Contiguous block ranges for `nt` threads with about equal work each: a block's cost estimated from its last sweep,
+// in nanoseconds on this processor (one thread, 1e4 lattice and bed): 3 per candidate pair (the compaction), 30 per
+// touching contact (gather, law, pushes), 8 per particle (zeroing, finishing, the closing kick). In a settling bed
+// the contacts gather in the bottom blocks, and equal block counts left one thread most of the work. Which thread
+// sweeps a block changes nothing in the results (the blocks and their order of sums are fixed).
+const std::vector<std::size_t>& DemSystem::thread_blocks(int nt) {
+  const std::size_t n = state_.size();
+  const std::size_t nb = (n + block_ - 1) / block_;
+  const std::size_t threads = static_cast<std::size_t>(std::max(1, nt));
+  thread_split_.assign(threads + 1, nb);
+  thread_split_[0] = 0;
+  double total = 0;
+  block_cost_.resize(nb);
+  for (std::size_t b = 0; b < nb; ++b) {
+    const std::size_t k0 = b * block_, k1 = std::min(n, k0 + block_);
+    block_cost_[b] = 3.0 * (first_offsets_[k1] - first_offsets_[k0]) + 30.0 * static_cast<double>(blocks_[b].touching) +
+                     8.0 * static_cast<double>(k1 - k0);
+    total += block_cost_[b];
+  }
+  double prefix = 0;
+  std::size_t t = 1;
+  for (std::size_t b = 0; b < nb && t < threads; ++b) {
+    // block b goes to the thread whose share its middle falls in
+    while (t < threads && prefix + 0.5 * block_cost_[b] >= total * static_cast<double>(t) / static_cast<double>(threads))
+      thread_split_[t++] = b;
+    prefix += block_cost_[b];
+  }
+  return thread_split_;
+}
+
 // One sweep over the blocks of block_ particles (sweep_block_size). Each block (1) compacts its candidate pairs
 // (those whose first particle it owns) to the ones that touch, (2) evaluates those contacts (in packs through the
 // vector kernel, or one by one) and its particles' walls, adding to its own particles directly and queueing pushes
@@ -381,6 +430,7 @@ void DemSystem::sweep(const StateView& s, double h) {
   };
   if (thread_contacts_.size() < static_cast<std::size_t>(omp_get_max_threads()))
     thread_contacts_.resize(static_cast<std::size_t>(omp_get_max_threads()));
+  const std::vector<std::size_t>& split = thread_blocks(omp_get_max_threads());
 #pragma omp parallel if (nb > 1)
   {
     // Each thread sweeps a contiguous range of blocks, and finishes a block at once unless a block of another thread
@@ -391,7 +441,8 @@ void DemSystem::sweep(const StateView& s, double h) {
     // per thread, grown only when a rebuild made the largest block larger
     std::vector<std::uint32_t>& contacts = thread_contacts_[t];
     if (contacts.size() < contact_room_) contacts.resize(contact_room_ + contact_room_ / 4);
-    const std::size_t b_lo = nb * t / nt, b_hi = nb * (t + 1) / nt;
+    const bool balanced = split.size() == nt + 1;  // (the team may be smaller than asked for)
+    const std::size_t b_lo = balanced ? split[t] : nb * t / nt, b_hi = balanced ? split[t + 1] : nb * (t + 1) / nt;
     for (std::size_t b = b_lo; b < b_hi; ++b) {
       const std::size_t k0 = b * block_, k1 = std::min(n, k0 + block_);
       BlockWork& bw = blocks_[b];

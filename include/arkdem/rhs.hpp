@@ -79,6 +79,7 @@ struct ForceOutput {
 // 1e5 particles the next layer is ~2500 particles on, so with 1024-particle blocks nearly every such push was
 // queued: 4096 measured 10 % faster on one thread and 29 % on two (dense 1e5 bed). Small systems keep 1024 so that
 // two threads still get several blocks each.
+// Powers of two (after_build() finds a particle's block with a shift).
 inline std::size_t sweep_block_size(std::size_t n) { return n >= 65536 ? 4096 : 1024; }
 
 // Re-ordering of the particles in memory by cell (neighbor/reorder.hpp), unless the scene says otherwise
@@ -229,6 +230,8 @@ class DemSystem {
 
  private:
   template <class Law, bool Rot> void sweep(const StateView& s, double h);
+  // The sweep's first block for each of nt threads (nt + 1 entries), balanced by estimated work.
+  const std::vector<std::size_t>& thread_blocks(int nt);
   void bond_forces(const StateView& s, double h);
   void mark_bonded_pairs();
   // Re-orders the particles by cell (before a rebuild's list build): false if the order was already that.
@@ -264,6 +267,8 @@ class DemSystem {
   // per thread: the touching candidate pairs of the block it sweeps, in list order (room for contact_room_)
   std::vector<std::vector<std::uint32_t>> thread_contacts_;
   std::size_t contact_room_ = 0;  // candidates of the largest block
+  std::vector<std::size_t> thread_split_;  // thread_blocks()
+  std::vector<double> block_cost_;
   std::vector<Vec3f> x_at_build_;
   double build_slack_ = 0;
   std::size_t rebuilds_ = 0;

@@ -114,6 +114,21 @@ void build_pairs_cell_grid(const std::vector<Vec3>& x, const std::vector<double>
     nbr_count[k].resize(static_cast<std::size_t>(dims[k]));
     for (long c = 0; c < dims[k]; ++c) nbr_count[k][c] = neighbours(k, c, &nbr[k][3 * c]);
   }
+  // Along x, the neighbouring cells of each cell coordinate as runs of consecutive coordinates.
+  struct XRuns { long lo[3], hi[3]; int count = 0; };
+  std::vector<XRuns> xruns(static_cast<std::size_t>(dims[0]));
+  for (long c = 0; c < dims[0]; ++c) {
+    long v[3];
+    const int m = nbr_count[0][c];
+    std::copy(&nbr[0][3 * c], &nbr[0][3 * c] + m, v);
+    std::sort(v, v + m);
+    XRuns& xr = xruns[static_cast<std::size_t>(c)];
+    for (int q = 0; q < m; ++q) {
+      if (xr.count > 0 && xr.hi[xr.count - 1] + 1 == v[q]) { xr.hi[xr.count - 1] = v[q]; continue; }
+      xr.lo[xr.count] = xr.hi[xr.count] = v[q];
+      ++xr.count;
+    }
+  }
   const bool periodic = box.any();
   // Rows in parallel: each thread takes a contiguous range of particles and fills its own buffer; buffers are
   // joined in thread order, so the list is sorted by (first, second) whatever the thread count.
@@ -122,10 +137,14 @@ void build_pairs_cell_grid(const std::vector<Vec3>& x, const std::vector<double>
   if (parts.size() < static_cast<std::size_t>(max_threads)) parts.resize(max_threads);
   for (PairList& p : parts) p.clear();
   // Room for the expected list up front: growing by doubling would hold up to three times the list at once.
+  // Grown by 10 % when less than 5 % is left (a list that grows a little at every build, as a settling bed does,
+  // would otherwise be reallocated at every build).
   if (ws.last_total) {
     const std::size_t expect = ws.last_total + ws.last_total / 10 + 64;
-    out.first.reserve(expect);
-    out.second.reserve(expect);
+    if (out.first.capacity() < ws.last_total + ws.last_total / 20 + 32) {
+      out.first.reserve(expect);
+      out.second.reserve(expect);
+    }
     for (int t = 1; t < max_threads; ++t) {
       parts[t].first.reserve(expect / max_threads);
       parts[t].second.reserve(expect / max_threads);
@@ -139,33 +158,70 @@ void build_pairs_cell_grid(const std::vector<Vec3>& x, const std::vector<double>
     std::vector<std::uint32_t> row;
     for (std::size_t i = i0; i < i1; ++i) {
       if (!active[i]) continue;
-      row.clear();
       const long c = cell_of[i];
       const long cx = c % dims[0], cy = (c / dims[0]) % dims[1], cz = c / (dims[0] * dims[1]);
-      const long* nxs = &nbr[0][3 * cx];
       const long* nys = &nbr[1][3 * cy];
       const long* nzs = &nbr[2][3 * cz];
-      const int mx = nbr_count[0][cx], my = nbr_count[1][cy], mz = nbr_count[2][cz];
-      const Vec3 xi = x[i];
-      const double ri = radius[i];
+      const int my = nbr_count[1][cy], mz = nbr_count[2][cz];
+      const XRuns& xr = xruns[static_cast<std::size_t>(cx)];
+      // The surrounding cells as ranges of `items`: along x, neighbouring cells are consecutive cells of the grid
+      // (one range for up to three cells; a periodic wrap makes two). Room for every particle in them (the row is
+      // filled without a branch per candidate).
+      std::uint32_t range[27][2];
+      int nr = 0;
+      std::size_t room = 0;
       for (int a = 0; a < mz; ++a)
         for (int b = 0; b < my; ++b) {
           const long base = dims[0] * (nys[b] + dims[1] * nzs[a]);
-          for (int d = 0; d < mx; ++d) {
-            const long cc = nxs[d] + base;
-            for (std::uint32_t s = start[cc]; s < start[cc + 1]; ++s) {
-              const std::uint32_t j = items[s];
-              if (j <= i) continue;
-              const double cut = ri + radius[j] + skin;  // the brute-force reference's expression
-              const Vec3 dij = periodic ? box.min_image(xi - x[j]) : xi - x[j];
-              if (norm2(dij) < cut * cut) row.push_back(j);
-            }
+          for (int q = 0; q < xr.count; ++q) {
+            const std::uint32_t s0 = start[base + xr.lo[q]], s1 = start[base + xr.hi[q] + 1];
+            range[nr][0] = s0; range[nr][1] = s1; ++nr;
+            room += s1 - s0;
           }
         }
-      std::sort(row.begin(), row.end());
-      for (std::uint32_t j : row) {
-        mine.first.push_back(static_cast<std::uint32_t>(i));
-        mine.second.push_back(j);
+      if (row.size() < room) row.resize(room + room / 2);
+      std::uint32_t* r = row.data();
+      std::size_t m = 0;
+      const Vec3 xi = x[i];
+      const double ri = radius[i];
+      const std::uint32_t self = static_cast<std::uint32_t>(i);
+      const double* __restrict xp = &x[0].x;
+      const double* __restrict rad = radius.data();
+      for (int q = 0; q < nr; ++q) {
+        // Each particle of the range is stored and kept if it is a partner (whether one is, is as good as random:
+        // a branch on it mispredicted). A range lists its particles by cell and ascending within a cell: in a
+        // memory order by cell, which DemSystem keeps, the leading ones up to i (about half of all) are skipped
+        // first. The open case in scalars: a Vec3 temporary went through the stack.
+        std::uint32_t s0 = range[q][0];
+        const std::uint32_t s1 = range[q][1];
+        while (s0 < s1 && items[s0] <= self) ++s0;
+        if (periodic) {
+          for (std::uint32_t s = s0; s < s1; ++s) {
+            const std::uint32_t j = items[s];
+            const double cut = ri + rad[j] + skin;  // the brute-force reference's expression
+            r[m] = j;
+            m += (j > self) & (norm2(box.min_image(xi - x[j])) < cut * cut);
+          }
+        } else {
+          for (std::uint32_t s = s0; s < s1; ++s) {
+            const std::uint32_t j = items[s];
+            const double cut = ri + rad[j] + skin;
+            const double dx = xi.x - xp[3 * j], dy = xi.y - xp[3 * j + 1], dz = xi.z - xp[3 * j + 2];
+            r[m] = j;
+            m += (j > self) & (dx * dx + dy * dy + dz * dz < cut * cut);
+          }
+        }
+      }
+      // Sorted by partner: insertion sort (a row is short, and in a memory order by cell nearly sorted already).
+      for (std::size_t q = 1; q < m; ++q) {
+        const std::uint32_t v = r[q];
+        std::size_t k = q;
+        for (; k > 0 && r[k - 1] > v; --k) r[k] = r[k - 1];
+        r[k] = v;
+      }
+      for (std::size_t q = 0; q < m; ++q) {
+        mine.first.push_back(self);
+        mine.second.push_back(r[q]);
       }
     }
   }
@@ -201,15 +257,30 @@ void build_wall_pairs(const std::vector<Vec3>& x, const std::vector<double>& rad
 
 void transfer_history(const PairList& old_list, const std::vector<Vec3>& old_history, const PairList& new_list,
                       std::vector<Vec3>& new_history) {
-  new_history.assign(new_list.size(), Vec3{});
-  std::size_t a = 0;
-  for (std::size_t b = 0; b < new_list.size(); ++b) {
-    const auto key = [](const PairList& l, std::size_t k) {
-      return (static_cast<std::uint64_t>(l.first[k]) << 32) | l.second[k];
-    };
-    const std::uint64_t kb = key(new_list, b);
-    while (a < old_list.size() && key(old_list, a) < kb) ++a;
-    if (a < old_list.size() && key(old_list, a) == kb) new_history[b] = old_history[a];
+  const std::size_t nn = new_list.size(), no = old_list.size();
+  new_history.resize(nn);
+  const auto key = [](const PairList& l, std::size_t k) {
+    return (static_cast<std::uint64_t>(l.first[k]) << 32) | l.second[k];
+  };
+  // Both lists are sorted: each chunk of the new list merges against the old list from the first old key not
+  // below its own first key (a binary search), so chunks run in parallel and give the serial merge's result.
+  constexpr std::size_t kChunk = 4096;
+  const std::size_t nc = (nn + kChunk - 1) / kChunk;
+#pragma omp parallel for schedule(static) if (nn >= 4 * kChunk)
+  for (std::size_t c = 0; c < nc; ++c) {
+    const std::size_t b0 = c * kChunk, b1 = std::min(nn, b0 + kChunk);
+    std::size_t lo = 0, hi = no;
+    const std::uint64_t k0 = key(new_list, b0);
+    while (lo < hi) {
+      const std::size_t mid = lo + (hi - lo) / 2;
+      if (key(old_list, mid) < k0) lo = mid + 1; else hi = mid;
+    }
+    std::size_t a = lo;
+    for (std::size_t b = b0; b < b1; ++b) {
+      const std::uint64_t kb = key(new_list, b);
+      while (a < no && key(old_list, a) < kb) ++a;
+      new_history[b] = a < no && key(old_list, a) == kb ? old_history[a] : Vec3{};
+    }
   }
 }
 
