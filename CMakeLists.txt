@@ -33,6 +33,7 @@ add_library(arkdem_lib
   src/rhs.cpp
   src/system_order.cpp
   src/integrators/verlet.cpp
+  src/integrators/kick.cpp
   src/integrators/factory.cpp
   src/integrators/methods.cpp
   src/integrators/nvector_dem.cpp

@@ -7,6 +7,7 @@ add_executable(arkdem_tests
   unit/test_neighbor.cpp
   unit/test_timestep.cpp
   unit/test_results.cpp
+  unit/test_kick.cpp
   verification/test_free_fall.cpp
   verification/test_impacts.cpp
   verification/test_energy.cpp

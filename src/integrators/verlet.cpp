@@ -4,21 +4,13 @@
 #include <cstdint>
 #include <stdexcept>
 
+#include "arkdem/integrators/kick.hpp"
 #include "arkdem/parallel.hpp"
 #include "arkdem/rhs.hpp"
 
 namespace arkdem {
 
 namespace {
-// The arrays one kick reads and writes, as plain doubles (Vec3 arrays are x0 y0 z0 x1 ...), restrict-qualified.
-struct KickArrays {
-  double* __restrict x; double* __restrict v; double* __restrict w;
-  const double* __restrict f; const double* __restrict t; const double* __restrict fd; const double* __restrict td;
-  const double* __restrict inv_mass; const double* __restrict inv_inertia;
-  const float* __restrict x_build; const std::uint8_t* __restrict active;
-  const DemSystem* sys;  // for field_work()
-};
-
 KickArrays kick_arrays(DemSystem& sys) {
   State& s = sys.state();
   const ParticleProps& p = sys.props();
@@ -27,68 +19,21 @@ KickArrays kick_arrays(DemSystem& sys) {
   auto d = [](auto& vec) { return reinterpret_cast<double*>(vec.data()); };
   auto cd = [](const auto& vec) { return reinterpret_cast<const double*>(vec.data()); };
   return {d(s.x), d(s.v), rot ? d(s.w) : nullptr, cd(f.force), rot ? cd(f.torque) : nullptr, cd(f.damping_force),
-          rot ? cd(f.damping_torque) : nullptr, p.inv_mass.data(), p.inv_inertia.data(),
-          reinterpret_cast<const float*>(sys.positions_at_build().data()), s.active.data(), &sys};
+          rot ? cd(f.damping_torque) : nullptr, p.inv_mass.data(), p.inv_inertia.data(), p.mass.data(),
+          reinterpret_cast<const float*>(sys.positions_at_build().data()), s.active.data(),
+          sys.scene().simulator.external_acceleration};
 }
 
-// v += c F/m and w += c M/I for the active particles of [k0, k1), then with Drift x += drift v. Returns the work of
-// the dissipative forces over the kick, c F_d . (v_old + v_new) / 2 without the factor c / 2: exactly the kinetic
-// energy they removed, booked as dissipated energy so that the energy balance of a run closes up to the
-// integrator's own error. With Drift, `max_d2` gets the largest squared displacement since the last neighbour
-// build and `field` the work of the external field over the drift (field_work() per particle). A plain loop: an
-// `omp simd` branch-free version (SSE2 pairs over the x y z triples) measured 10-13 % slower at 1e4 and 1e5.
-template <bool Rot, bool Drift>
-double kick_block(const KickArrays& a, double c, double drift, std::size_t k0, std::size_t k1, double* max_d2,
-                  double* field) {
-  double work = 0, d2 = 0, fw = 0;
-  for (std::size_t i = k0; i < k1; ++i) {
-    if (!a.active[i]) continue;
-    const double cm = c * a.inv_mass[i];
-    double wk = 0;
-    for (int k = 0; k < 3; ++k) {
-      const double v_old = a.v[3 * i + k], v_new = v_old + cm * a.f[3 * i + k];
-      a.v[3 * i + k] = v_new;
-      wk += a.fd[3 * i + k] * (v_old + v_new);
-    }
-    if constexpr (Rot) {
-      const double ci = c * a.inv_inertia[i];
-      for (int k = 0; k < 3; ++k) {
-        const double w_old = a.w[3 * i + k], w_new = w_old + ci * a.t[3 * i + k];
-        a.w[3 * i + k] = w_new;
-        wk += a.td[3 * i + k] * (w_old + w_new);
-      }
-    }
-    work += wk;
-    if constexpr (Drift) {
-      double r2 = 0;
-      Vec3 dx;
-      for (int k = 0; k < 3; ++k) {
-        dx[k] = drift * a.v[3 * i + k];
-        const double xn = a.x[3 * i + k] + dx[k];
-        a.x[3 * i + k] = xn;
-        const double e = xn - static_cast<double>(a.x_build[3 * i + k]);
-        r2 += e * e;
-      }
-      d2 = std::max(d2, r2);
-      fw += a.sys->field_work(i, dx);
-    }
-  }
-  if (max_d2) *max_d2 = d2;
-  if (field) *field = fw;
-  return work;
-}
-
+// v += c F/m and w += c M/I for the active particles of [k0, k1), then with a drift x += drift v (integrators/kick.hpp).
+// Returns the work of the dissipative forces over the kick without the factor c / 2 (booked as dissipated energy,
+// so that the energy balance of a run closes up to the integrator's own error); with a drift, `max_d2` gets the
+// largest squared displacement since the last neighbour build and `field` the work of the external field.
 double kick_range(DemSystem& sys, double c, double drift, std::size_t k0, std::size_t k1, double* max_d2 = nullptr,
                   double* field = nullptr) {
-  const KickArrays a = kick_arrays(sys);
-  const bool rot = a.w != nullptr;
-  if (drift != 0)
-    return rot ? kick_block<true, true>(a, c, drift, k0, k1, max_d2, field)
-               : kick_block<false, true>(a, c, drift, k0, k1, max_d2, field);
-  if (max_d2) *max_d2 = 0;
-  if (field) *field = 0;
-  return rot ? kick_block<true, false>(a, c, 0, k0, k1, nullptr, nullptr)
-             : kick_block<false, false>(a, c, 0, k0, k1, nullptr, nullptr);
+  const KickSums r = kick(kick_arrays(sys), c, drift, k0, k1);
+  if (max_d2) *max_d2 = r.max_d2;
+  if (field) *field = r.field;
+  return r.work;
 }
 
 // The opening half kick and the drift, in fixed chunks (thread-count-independent sums), booking the work of the

@@ -1,0 +1,41 @@
+// Velocity Verlet's kick and drift over a range of particles: v += c F/m, w += c M/I, then (with a drift) x += drift v.
+// Two implementations of the same arithmetic: a plain loop (the reference) and a 4-particle AVX2 loop that a
+// portable build calls where the processor has AVX2. Each particle's new x, v and w are bitwise the reference's (the
+// same IEEE operations, element by element); the three sums below are added in another order (lanes), so they agree
+// with the reference to rounding.
+#pragma once
+#include <cstddef>
+#include <cstdint>
+
+#include "arkdem/vec3.hpp"
+
+namespace arkdem {
+
+// The arrays a kick reads and writes, as plain doubles (Vec3 arrays are x0 y0 z0 x1 ...). w, t, td null without
+// rotation.
+struct KickArrays {
+  double* x; double* v; double* w;
+  const double* f; const double* t; const double* fd; const double* td;
+  const double* inv_mass; const double* inv_inertia; const double* mass;
+  const float* x_build;  // positions at the last neighbour build
+  const std::uint8_t* active;
+  Vec3 field;  // the external acceleration (its work over the drift: m g . dx per particle)
+};
+
+struct KickSums {
+  // The work of the dissipative forces over the kick, c F_d . (v_old + v_new) / 2 without the factor c / 2 (and the
+  // same for the dissipative torques): exactly the kinetic energy they removed.
+  double work = 0;
+  double max_d2 = 0;  // with a drift: the largest squared displacement since the last neighbour build
+  double field = 0;   // with a drift: the work of the external field over it
+};
+
+// The active particles of [k0, k1); drift = 0: the kick alone.
+KickSums kick_reference(const KickArrays& a, double c, double drift, std::size_t k0, std::size_t k1);
+// The same, four particles at a time where the processor has AVX2 (a build for a processor with AVX2 compiles the
+// same loop for its own target); `reference_only` forces the plain loop.
+KickSums kick(const KickArrays& a, double c, double drift, std::size_t k0, std::size_t k1, bool reference_only = false);
+// Whether kick() runs the 4-particle loop on this processor.
+bool kick_vectorised();
+
+}  // namespace arkdem

@@ -1,0 +1,157 @@
+#include "arkdem/integrators/kick.hpp"
+
+#include <algorithm>
+#include <cstring>
+
+#include "arkdem/simd.hpp"
+
+namespace arkdem {
+
+namespace {
+// The plain loop: one particle at a time.
+template <bool Rot, bool Drift>
+KickSums kick_loop(const KickArrays& a, double c, double drift, std::size_t k0, std::size_t k1) {
+  double* __restrict x = a.x; double* __restrict v = a.v; double* __restrict w = a.w;
+  const double* __restrict f = a.f; const double* __restrict t = a.t;
+  const double* __restrict fd = a.fd; const double* __restrict td = a.td;
+  double work = 0, d2 = 0, fw = 0;
+  for (std::size_t i = k0; i < k1; ++i) {
+    if (!a.active[i]) continue;
+    const double cm = c * a.inv_mass[i];
+    double wk = 0;
+    for (int k = 0; k < 3; ++k) {
+      const double v_old = v[3 * i + k], v_new = v_old + cm * f[3 * i + k];
+      v[3 * i + k] = v_new;
+      wk += fd[3 * i + k] * (v_old + v_new);
+    }
+    if constexpr (Rot) {
+      const double ci = c * a.inv_inertia[i];
+      for (int k = 0; k < 3; ++k) {
+        const double w_old = w[3 * i + k], w_new = w_old + ci * t[3 * i + k];
+        w[3 * i + k] = w_new;
+        wk += td[3 * i + k] * (w_old + w_new);
+      }
+    }
+    work += wk;
+    if constexpr (Drift) {
+      double r2 = 0;
+      Vec3 dx;
+      for (int k = 0; k < 3; ++k) {
+        dx[k] = drift * v[3 * i + k];
+        const double xn = x[3 * i + k] + dx[k];
+        x[3 * i + k] = xn;
+        const double e = xn - static_cast<double>(a.x_build[3 * i + k]);
+        r2 += e * e;
+      }
+      d2 = std::max(d2, r2);
+      fw += a.mass[i] * dot(a.field, dx);
+    }
+  }
+  return {work, d2, fw};
+}
+
+KickSums dispatch_loop(const KickArrays& a, double c, double drift, std::size_t k0, std::size_t k1) {
+  const bool rot = a.w != nullptr;
+  if (drift != 0) return rot ? kick_loop<true, true>(a, c, drift, k0, k1) : kick_loop<false, true>(a, c, drift, k0, k1);
+  return rot ? kick_loop<true, false>(a, c, 0, k0, k1) : kick_loop<false, false>(a, c, 0, k0, k1);
+}
+
+// Four particles at a time: each array's 12 doubles of four particles are three 4-lane registers (x0 y0 z0 x1 |
+// y1 z1 x2 y2 | z2 x3 y3 z3); a per-particle number is spread over them as (0 0 0 1 | 1 1 2 2 | 2 3 3 3); the
+// squared displacements and the field's work need the components of a particle together, so those registers are
+// transposed to x x x x | y y y y | z z z z first. The helpers share the loop's target so that no 32-byte vector
+// crosses a call between AVX2 and default-target code (see the contact kernel's dispatch in src/rhs.cpp).
+using Index4 = long long __attribute__((vector_size(32)));
+using Float4 = float __attribute__((vector_size(16)));
+#define ARKDEM_AVX2 [[gnu::target("avx2"), gnu::always_inline]] inline
+
+ARKDEM_AVX2 Pack4 load4(const double* p) { Pack4 r; std::memcpy(&r, p, sizeof r); return r; }
+ARKDEM_AVX2 void store4(double* p, Pack4 a) { std::memcpy(p, &a, sizeof a); }
+ARKDEM_AVX2 Pack4 load4f(const float* p) { Float4 r; std::memcpy(&r, p, sizeof r); return __builtin_convertvector(r, Pack4); }
+struct Spread { Pack4 a, b, c; };
+ARKDEM_AVX2 Spread spread(Pack4 s) {
+  return {__builtin_shuffle(s, Index4{0, 0, 0, 1}), __builtin_shuffle(s, Index4{1, 1, 2, 2}),
+          __builtin_shuffle(s, Index4{2, 3, 3, 3})};
+}
+struct Soa { Pack4 x, y, z; };
+ARKDEM_AVX2 Soa transpose(Pack4 a0, Pack4 a1, Pack4 a2) {
+  const Pack4 tx = __builtin_shuffle(a0, a1, Index4{0, 3, 6, 7});  // x0 x1 x2 y2
+  const Pack4 ty = __builtin_shuffle(a0, a1, Index4{1, 4, 7, 0});  // y0 y1 y2 x0
+  const Pack4 tz = __builtin_shuffle(a0, a1, Index4{2, 5, 0, 0});  // z0 z1 . .
+  return {__builtin_shuffle(tx, a2, Index4{0, 1, 2, 5}), __builtin_shuffle(ty, a2, Index4{0, 1, 2, 6}),
+          __builtin_shuffle(tz, a2, Index4{0, 1, 4, 7})};
+}
+ARKDEM_AVX2 double hsum(Pack4 s) { return (s[0] + s[1]) + (s[2] + s[3]); }
+
+template <bool Rot, bool Drift>
+[[gnu::target("avx2")]] KickSums kick4(const KickArrays& a, double c, double drift, std::size_t k0, std::size_t k1) {
+  double* __restrict x = a.x; double* __restrict v = a.v; double* __restrict w = a.w;
+  const double* __restrict f = a.f; const double* __restrict t = a.t;
+  const double* __restrict fd = a.fd; const double* __restrict td = a.td;
+  const Pack4 cv = splat<Pack4>(c), dv = splat<Pack4>(drift);
+  const Pack4 gx = splat<Pack4>(a.field.x), gy = splat<Pack4>(a.field.y), gz = splat<Pack4>(a.field.z);
+  Pack4 work = {}, d2 = {}, fw = {};
+  KickSums tail{};
+  std::size_t i = k0;
+  for (; i + 4 <= k1; i += 4) {
+    if (!(a.active[i] & a.active[i + 1] & a.active[i + 2] & a.active[i + 3])) {  // rare: one at a time
+      const KickSums s = kick_loop<Rot, Drift>(a, c, drift, i, i + 4);
+      tail.work += s.work; tail.max_d2 = std::max(tail.max_d2, s.max_d2); tail.field += s.field;
+      continue;
+    }
+    const std::size_t q = 3 * i;
+    const Spread cm = spread(cv * load4(a.inv_mass + i));
+    const Pack4 v0 = load4(v + q), v1 = load4(v + q + 4), v2 = load4(v + q + 8);
+    const Pack4 n0 = v0 + cm.a * load4(f + q), n1 = v1 + cm.b * load4(f + q + 4), n2 = v2 + cm.c * load4(f + q + 8);
+    store4(v + q, n0); store4(v + q + 4, n1); store4(v + q + 8, n2);
+    work += load4(fd + q) * (v0 + n0) + load4(fd + q + 4) * (v1 + n1) + load4(fd + q + 8) * (v2 + n2);
+    if constexpr (Rot) {
+      const Spread ci = spread(cv * load4(a.inv_inertia + i));
+      const Pack4 w0 = load4(w + q), w1 = load4(w + q + 4), w2 = load4(w + q + 8);
+      const Pack4 m0 = w0 + ci.a * load4(t + q), m1 = w1 + ci.b * load4(t + q + 4), m2 = w2 + ci.c * load4(t + q + 8);
+      store4(w + q, m0); store4(w + q + 4, m1); store4(w + q + 8, m2);
+      work += load4(td + q) * (w0 + m0) + load4(td + q + 4) * (w1 + m1) + load4(td + q + 8) * (w2 + m2);
+    }
+    if constexpr (Drift) {
+      const Pack4 dx0 = dv * n0, dx1 = dv * n1, dx2 = dv * n2;
+      const Pack4 x0 = load4(x + q) + dx0, x1 = load4(x + q + 4) + dx1, x2 = load4(x + q + 8) + dx2;
+      store4(x + q, x0); store4(x + q + 4, x1); store4(x + q + 8, x2);
+      const Pack4 e0 = x0 - load4f(a.x_build + q), e1 = x1 - load4f(a.x_build + q + 4), e2 = x2 - load4f(a.x_build + q + 8);
+      const Soa s = transpose(e0 * e0, e1 * e1, e2 * e2);
+      const Pack4 r2 = (s.x + s.y) + s.z;  // the loop's ((0 + ex^2) + ey^2) + ez^2, lane by lane
+      d2 = d2 < r2 ? r2 : d2;
+      const Soa d = transpose(dx0, dx1, dx2);
+      fw += load4(a.mass + i) * ((gx * d.x + gy * d.y) + gz * d.z);
+    }
+  }
+  const KickSums rest = kick_loop<Rot, Drift>(a, c, drift, i, k1);
+  KickSums out;
+  out.work = hsum(work) + tail.work + rest.work;
+  out.max_d2 = std::max({d2[0], d2[1], d2[2], d2[3], tail.max_d2, rest.max_d2});
+  out.field = hsum(fw) + tail.field + rest.field;
+  return out;
+}
+#undef ARKDEM_AVX2
+}  // namespace
+
+bool kick_vectorised() {
+#if defined(__OPTIMIZE__)
+  static const bool yes = __builtin_cpu_supports("avx2");
+#else
+  static const bool yes = false;  // no inlining at -O0: the AVX2 helpers would be calls
+#endif
+  return yes;
+}
+
+KickSums kick_reference(const KickArrays& a, double c, double drift, std::size_t k0, std::size_t k1) {
+  return dispatch_loop(a, c, drift, k0, k1);
+}
+
+KickSums kick(const KickArrays& a, double c, double drift, std::size_t k0, std::size_t k1, bool reference_only) {
+  if (reference_only || !kick_vectorised()) return dispatch_loop(a, c, drift, k0, k1);
+  const bool rot = a.w != nullptr;
+  if (drift != 0) return rot ? kick4<true, true>(a, c, drift, k0, k1) : kick4<false, true>(a, c, drift, k0, k1);
+  return rot ? kick4<true, false>(a, c, 0, k0, k1) : kick4<false, false>(a, c, 0, k0, k1);
+}
+
+}  // namespace arkdem

@@ -1,0 +1,104 @@
+// Velocity Verlet's kick and drift (integrators/kick.hpp): the 4-particle AVX2 loop against the plain loop, on
+// random particles with inactive ones and ranges that do not end on a multiple of four. The new x, v and w must be
+// bitwise the plain loop's (the same IEEE operations per element); the three sums (dissipative work, largest squared
+// displacement, field work) are added in another order, so they agree to rounding (the maximum exactly).
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <cstring>
+#include <random>
+#include <vector>
+
+#include "arkdem/integrators/kick.hpp"
+
+namespace arkdem {
+namespace {
+
+struct Particles {
+  std::vector<double> x, v, w, f, t, fd, td, inv_mass, inv_inertia, mass;
+  std::vector<float> x_build;
+  std::vector<std::uint8_t> active;
+  Particles(std::size_t n, unsigned seed) {
+    std::mt19937_64 rng(seed);
+    std::uniform_real_distribution<double> u(-1.0, 1.0);
+    auto fill = [&](std::vector<double>& a, std::size_t m, double scale) {
+      a.resize(m);
+      for (double& e : a) e = scale * u(rng);
+    };
+    fill(x, 3 * n, 0.1); fill(v, 3 * n, 0.5); fill(w, 3 * n, 20.0);
+    fill(f, 3 * n, 1e-2); fill(t, 3 * n, 1e-6); fill(fd, 3 * n, 1e-3); fill(td, 3 * n, 1e-7);
+    mass.resize(n); inv_mass.resize(n); inv_inertia.resize(n); active.resize(n);
+    for (std::size_t i = 0; i < n; ++i) {
+      mass[i] = 1e-5 * (1.5 + u(rng));
+      inv_mass[i] = i % 13 == 5 ? 0.0 : 1.0 / mass[i];  // a few fixed particles
+      inv_inertia[i] = inv_mass[i] / (0.4 * 1e-6);
+      active[i] = i % 7 == 3 ? 0 : 1;  // inactive ones inside groups of four
+    }
+    x_build.resize(3 * n);
+    for (std::size_t k = 0; k < 3 * n; ++k) x_build[k] = static_cast<float>(x[k] + 1e-4 * u(rng));
+  }
+  KickArrays arrays(bool rot) {
+    return {x.data(), v.data(), rot ? w.data() : nullptr, f.data(), rot ? t.data() : nullptr, fd.data(),
+            rot ? td.data() : nullptr, inv_mass.data(), inv_inertia.data(), mass.data(), x_build.data(),
+            active.data(), Vec3{0.3, -0.2, -9.81}};
+  }
+};
+
+bool same_bits(const std::vector<double>& a, const std::vector<double>& b) {
+  return a.size() == b.size() && std::memcmp(a.data(), b.data(), a.size() * sizeof(double)) == 0;
+}
+
+TEST(Kick, FourAtATimeIsThePlainLoop) {
+  if (!kick_vectorised()) GTEST_SKIP() << "no AVX2 on this processor: kick() is the plain loop";
+  const std::size_t n = 203;
+  for (bool rot : {false, true})
+    for (double drift : {0.0, 1.7e-5})
+      for (std::size_t k0 : {0u, 1u, 6u})
+        for (std::size_t k1 : {n, n - 2, std::size_t{10}}) {
+          Particles a(n, 42), b(n, 42);
+          const KickSums r = kick_reference(a.arrays(rot), 0.5 * 1.7e-5, drift, k0, k1);
+          const KickSums s = kick(b.arrays(rot), 0.5 * 1.7e-5, drift, k0, k1);
+          const std::string tag = std::string(rot ? "rot" : "no rot") + (drift ? ", drift" : "") + " [" +
+                                  std::to_string(k0) + ", " + std::to_string(k1) + ")";
+          EXPECT_TRUE(same_bits(a.v, b.v)) << tag;
+          EXPECT_TRUE(same_bits(a.w, b.w)) << tag;
+          EXPECT_TRUE(same_bits(a.x, b.x)) << tag;
+          // sums in another order: agreement to rounding of the largest term's size
+          EXPECT_NEAR(s.work, r.work, 1e-13 * (std::fabs(r.work) + 1e-12)) << tag;
+          EXPECT_EQ(s.max_d2, r.max_d2) << tag;
+          EXPECT_NEAR(s.field, r.field, 1e-13 * (std::fabs(r.field) + 1e-15)) << tag;
+          if (drift) EXPECT_GT(r.max_d2, 0) << tag;
+          EXPECT_NE(r.work, 0) << tag;
+        }
+}
+
+// The plain loop itself against the formulas written out for one particle (the reference the fast loop is held to).
+TEST(Kick, PlainLoopDoesWhatItSays) {
+  Particles a(5, 7);
+  a.active.assign(5, 1);
+  const Particles before = a;
+  const double c = 0.25, drift = 0.5;
+  const KickSums r = kick_reference(a.arrays(true), c, drift, 2, 3);
+  for (int k = 0; k < 3; ++k) {
+    const double v_new = before.v[6 + k] + c * before.inv_mass[2] * before.f[6 + k];
+    EXPECT_DOUBLE_EQ(a.v[6 + k], v_new);
+    EXPECT_DOUBLE_EQ(a.w[6 + k], before.w[6 + k] + c * before.inv_inertia[2] * before.t[6 + k]);
+    EXPECT_DOUBLE_EQ(a.x[6 + k], before.x[6 + k] + drift * v_new);
+    EXPECT_EQ(a.v[3 + k], before.v[3 + k]);  // outside the range: untouched
+  }
+  double work = 0, d2 = 0;
+  const double g[3] = {0.3, -0.2, -9.81};
+  double field = 0;
+  for (int k = 0; k < 3; ++k) {
+    work += before.fd[6 + k] * (before.v[6 + k] + a.v[6 + k]) + before.td[6 + k] * (before.w[6 + k] + a.w[6 + k]);
+    const double e = a.x[6 + k] - static_cast<double>(before.x_build[6 + k]);
+    d2 += e * e;
+    field += before.mass[2] * g[k] * (a.x[6 + k] - before.x[6 + k]);
+  }
+  EXPECT_NEAR(r.work, work, 1e-12 * std::fabs(work));
+  EXPECT_NEAR(r.max_d2, d2, 1e-12 * d2);
+  EXPECT_NEAR(r.field, field, 1e-9 * std::fabs(field));
+}
+
+}  // namespace
+}  // namespace arkdem
