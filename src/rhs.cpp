@@ -170,10 +170,19 @@ void DemSystem::update_neighbors_with(double max_d2) {
 void DemSystem::after_build() {
   const std::size_t n = state_.size();
   // Rows of `first` and of walls are contiguous (the lists are sorted): per-particle offsets into both.
+  // off[k] = the first entry whose key is not below k, set in parallel where the key changes (each slot once).
   auto offsets_of = [n](const std::vector<std::uint32_t>& keys, std::vector<std::uint32_t>& off) {
-    off.assign(n + 1, 0);
-    for (std::uint32_t k : keys) ++off[k + 1];
-    for (std::size_t i = 0; i < n; ++i) off[i + 1] += off[i];
+    off.resize(n + 1);
+    const std::size_t m = keys.size();
+    const std::uint32_t* key = keys.data();
+    std::uint32_t* o = off.data();
+    const std::size_t lead = m ? key[0] : n;
+    for (std::size_t k = 0; k <= lead; ++k) o[k] = 0;
+#pragma omp parallel for schedule(static) if (m >= 16384)
+    for (std::size_t p = 1; p < m; ++p)
+      for (std::size_t k = key[p - 1] + 1; k <= key[p]; ++k) o[k] = static_cast<std::uint32_t>(p);
+    if (m)
+      for (std::size_t k = key[m - 1] + 1; k <= n; ++k) o[k] = static_cast<std::uint32_t>(m);
   };
   offsets_of(pairs_.first, first_offsets_);
   offsets_of(wall_pairs_.first, wall_offsets_);

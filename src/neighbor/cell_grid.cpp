@@ -121,7 +121,8 @@ void build_pairs_cell_grid(const std::vector<Vec3>& x, const std::vector<double>
     long v[3];
     const int m = nbr_count[0][c];
     std::copy(&nbr[0][3 * c], &nbr[0][3 * c] + m, v);
-    std::sort(v, v + m);
+    for (int q = 1; q < m; ++q)  // at most three: an insertion sort
+      for (int k = q; k > 0 && v[k - 1] > v[k]; --k) std::swap(v[k - 1], v[k]);
     XRuns& xr = xruns[static_cast<std::size_t>(c)];
     for (int q = 0; q < m; ++q) {
       if (xr.count > 0 && xr.hi[xr.count - 1] + 1 == v[q]) { xr.hi[xr.count - 1] = v[q]; continue; }
@@ -227,8 +228,10 @@ void build_pairs_cell_grid(const std::vector<Vec3>& x, const std::vector<double>
   }
   std::size_t total = out.size();
   for (int t = 1; t < max_threads; ++t) total += parts[t].size();
-  out.first.reserve(total);
-  out.second.reserve(total);
+  if (out.first.capacity() < total) {  // (with the same 10 % of room: an exact fit would be outgrown at the next build)
+    out.first.reserve(total + total / 10);
+    out.second.reserve(total + total / 10);
+  }
   for (int t = 1; t < max_threads; ++t) {
     out.first.insert(out.first.end(), parts[t].first.begin(), parts[t].first.end());
     out.second.insert(out.second.end(), parts[t].second.begin(), parts[t].second.end());
@@ -244,14 +247,34 @@ void build_pairs_cell_grid(const std::vector<Vec3>& x, const std::vector<double>
 void build_wall_pairs(const std::vector<Vec3>& x, const std::vector<double>& radius,
                       const std::vector<std::uint8_t>& active, const std::vector<PlaneWall>& walls, double skin,
                       PairList& out) {
-  out.clear();
-  for (std::size_t i = 0; i < x.size(); ++i) {
-    if (!active[i]) continue;
-    for (std::size_t w = 0; w < walls.size(); ++w)
-      if (dot(x[i] - walls[w].point, walls[w].normal) < radius[i] + skin) {
-        out.first.push_back(static_cast<std::uint32_t>(i));
-        out.second.push_back(static_cast<std::uint32_t>(w));
-      }
+  // Chunks of particles in parallel: counted, then written at their offsets (the serial loop's order).
+  const std::size_t n = x.size(), nw = walls.size();
+  constexpr std::size_t kChunk = 4096;
+  const std::size_t nc = (n + kChunk - 1) / kChunk;
+  auto near = [&](std::size_t i, std::size_t w) {
+    return active[i] && dot(x[i] - walls[w].point, walls[w].normal) < radius[i] + skin;
+  };
+  std::vector<std::size_t> at(nc + 1, 0);
+#pragma omp parallel for schedule(static) if (n >= 4 * kChunk)
+  for (std::size_t c = 0; c < nc; ++c) {
+    std::size_t m = 0;
+    for (std::size_t i = c * kChunk, e = std::min(n, i + kChunk); i < e; ++i)
+      for (std::size_t w = 0; w < nw; ++w) m += near(i, w);
+    at[c + 1] = m;
+  }
+  for (std::size_t c = 0; c < nc; ++c) at[c + 1] += at[c];
+  out.first.resize(at[nc]);
+  out.second.resize(at[nc]);
+#pragma omp parallel for schedule(static) if (n >= 4 * kChunk)
+  for (std::size_t c = 0; c < nc; ++c) {
+    std::size_t q = at[c];
+    for (std::size_t i = c * kChunk, e = std::min(n, i + kChunk); i < e; ++i)
+      for (std::size_t w = 0; w < nw; ++w)
+        if (near(i, w)) {
+          out.first[q] = static_cast<std::uint32_t>(i);
+          out.second[q] = static_cast<std::uint32_t>(w);
+          ++q;
+        }
   }
 }
 
