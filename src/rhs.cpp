@@ -352,11 +352,12 @@ bool dispatch_avx2() {
 inline bool finite3(const Vec3& a) { return std::isfinite(a.x) && std::isfinite(a.y) && std::isfinite(a.z); }
 }  // namespace
 
-// Contiguous block ranges for `nt` threads with about equal work each: a block's cost estimated from its last sweep,
-// in nanoseconds on this processor (one thread, 1e4 lattice and bed): 3 per candidate pair (the compaction), 30 per
-// touching contact (gather, law, pushes), 8 per particle (zeroing, finishing, the closing kick). In a settling bed
-// the contacts gather in the bottom blocks, and equal block counts left one thread most of the work. Which thread
-// sweeps a block changes nothing in the results (the blocks and their order of sums are fixed).
+// Contiguous block ranges for `nt` threads with about equal work each. A block's cost is its sweep's measured time
+// (smoothed over sweeps); before its first sweep, an estimate in nanoseconds on this processor (one thread, 1e4
+// lattice and bed): 3 per candidate pair (the compaction), 30 per touching contact, 8 per particle. In a settling
+// bed the contacts gather in the bottom blocks, and equal block counts left one thread most of the work; an
+// estimate alone put too much on the other thread (contacts in a bed cost less than in a gas). Which thread sweeps a
+// block changes nothing in the results (the blocks and their order of sums are fixed), only the time.
 const std::vector<std::size_t>& DemSystem::thread_blocks(int nt) {
   const std::size_t n = state_.size();
   const std::size_t nb = (n + block_ - 1) / block_;
@@ -367,8 +368,10 @@ const std::vector<std::size_t>& DemSystem::thread_blocks(int nt) {
   block_cost_.resize(nb);
   for (std::size_t b = 0; b < nb; ++b) {
     const std::size_t k0 = b * block_, k1 = std::min(n, k0 + block_);
-    block_cost_[b] = 3.0 * (first_offsets_[k1] - first_offsets_[k0]) + 30.0 * static_cast<double>(blocks_[b].touching) +
-                     8.0 * static_cast<double>(k1 - k0);
+    block_cost_[b] = blocks_[b].seconds > 0
+                         ? 1e9 * blocks_[b].seconds
+                         : 3.0 * (first_offsets_[k1] - first_offsets_[k0]) +
+                               30.0 * static_cast<double>(blocks_[b].touching) + 8.0 * static_cast<double>(k1 - k0);
     total += block_cost_[b];
   }
   double prefix = 0;
@@ -453,6 +456,7 @@ void DemSystem::sweep(const StateView& s, double h) {
     const bool balanced = split.size() == nt + 1;  // (the team may be smaller than asked for)
     const std::size_t b_lo = balanced ? split[t] : nb * t / nt, b_hi = balanced ? split[t + 1] : nb * (t + 1) / nt;
     for (std::size_t b = b_lo; b < b_hi; ++b) {
+      const double started = omp_get_wtime();
       const std::size_t k0 = b * block_, k1 = std::min(n, k0 + block_);
       BlockWork& bw = blocks_[b];
       bw.push_to.clear(); bw.push.clear();
@@ -582,11 +586,17 @@ void DemSystem::sweep(const StateView& s, double h) {
       }
       bw.deferred = bw.first_source < b_lo;
       if (!bw.deferred) finalize(b);
+      const double took = omp_get_wtime() - started;
+      bw.seconds = bw.seconds > 0 ? 0.5 * (bw.seconds + took) : took;
     }
     if (nt > 1) {
 #pragma omp barrier
       for (std::size_t b = b_lo; b < b_hi; ++b)
-        if (blocks_[b].deferred) finalize(b);
+        if (blocks_[b].deferred) {
+          const double started = omp_get_wtime();
+          finalize(b);
+          blocks_[b].seconds += 0.5 * (omp_get_wtime() - started);  // (the smoothed share of this sweep)
+        }
     }
   }
   // Totals in block order.

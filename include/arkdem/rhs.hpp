@@ -109,6 +109,7 @@ struct BlockWork {
   double after = 0;  // the result of compute_forces' per-block pass
   std::size_t first_source = 0;  // the earliest block with a contact reaching this block's particles (set at builds)
   bool deferred = false;         // finished after the sweep's barrier (a block of another thread pushes into it)
+  double seconds = 0;            // the block's sweep time, smoothed (balances the threads' block ranges)
   double overlap_ratio = 0;
   std::int64_t overlap_particle = -1, nonfinite = -1;
   std::size_t touching = 0, touching_pairs = 0, shortened = 0;
