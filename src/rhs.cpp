@@ -460,9 +460,11 @@ void DemSystem::sweep(const StateView& s, double h) {
       const std::size_t k0 = b * block_, k1 = std::min(n, k0 + block_);
       BlockWork& bw = blocks_[b];
       bw.push_to.clear(); bw.push.clear();
-      bw.elastic = bw.slip = bw.slip_power = 0;
-      bw.overlap_ratio = 0; bw.overlap_particle = -1;
-      bw.touching = bw.touching_pairs = bw.shortened = 0;
+      // The block's totals in locals while its contacts are added up (kept in registers: through `bw` every store
+      // to a force array could have changed them, so they went to memory at every contact), stored at the end.
+      double elastic = 0, slip = 0, slip_power = 0, overlap_ratio = 0;
+      std::int64_t overlap_particle = -1;
+      std::size_t shortened = 0, touching = 0;
       for (std::size_t k = k0; k < k1; ++k) {
         o.force[k] = act[k] ? mass[k] * gravity : Vec3{};
         o.damping_force[k] = {};
@@ -492,9 +494,9 @@ void DemSystem::sweep(const StateView& s, double h) {
         o.pair_history[p] = r.history;
         if (hist_rate) o.pair_rate[p] = v_t;
         if (want_forces) { o.pair_fn[p] = r.f_normal; o.pair_ft[p] = std::sqrt(norm2(r.force - r.f_normal * n)); }
-        bw.shortened += r.shortened;
-        bw.elastic += r.energy; bw.slip += r.slip_loss; bw.slip_power += r.slip_power;
-        if (ratio > bw.overlap_ratio) { bw.overlap_ratio = ratio; bw.overlap_particle = rad[i] <= rad[j] ? i : j; }
+        shortened += r.shortened;
+        elastic += r.energy; slip += r.slip_loss; slip_power += r.slip_power;
+        if (ratio > overlap_ratio) { overlap_ratio = ratio; overlap_particle = rad[i] <= rad[j] ? i : j; }
         // Particle i is this block's; j gets the reaction, directly or through the queue.
         add_push<Rot>(o, i, {r.force, r.torque_i, r.damping_force, r.damping_torque_i});
         const Push to_j{-r.force, r.torque_j, -r.damping_force, r.damping_torque_j};
@@ -548,7 +550,7 @@ void DemSystem::sweep(const StateView& s, double h) {
         }
       }
       bw.touching_pairs = nc;
-      bw.touching = nc;
+      touching = nc;
       for (std::uint32_t q = wall_offsets_[k0]; q < wall_offsets_[k1]; ++q) {
         const std::uint32_t i = wall_pairs_.first[q];
         const PlaneWall& wall = scene_.walls[wall_pairs_.second[q]];
@@ -559,7 +561,7 @@ void DemSystem::sweep(const StateView& s, double h) {
           continue;
         }
         o.wall_touch[q] = 1;
-        ++bw.touching;
+        ++touching;
         ContactGeometry g;
         g.n = wall.normal;
         g.overlap = rad[i] - dist;
@@ -578,12 +580,15 @@ void DemSystem::sweep(const StateView& s, double h) {
         o.wall_history[q] = r.history;
         if (hist_rate) o.wall_rate[q] = g.v_t;
         if (want_forces) { o.wall_fn[q] = r.f_normal; o.wall_ft[q] = std::sqrt(norm2(r.force - r.f_normal * g.n)); }
-        bw.shortened += r.shortened;
-        bw.elastic += r.energy; bw.slip += r.slip_loss; bw.slip_power += r.slip_power;
+        shortened += r.shortened;
+        elastic += r.energy; slip += r.slip_loss; slip_power += r.slip_power;
         const double ratio = g.overlap / rad[i];
-        if (ratio > bw.overlap_ratio) { bw.overlap_ratio = ratio; bw.overlap_particle = i; }
+        if (ratio > overlap_ratio) { overlap_ratio = ratio; overlap_particle = i; }
         add_push<Rot>(o, i, {r.force, r.torque_i, r.damping_force, r.damping_torque_i});
       }
+      bw.elastic = elastic; bw.slip = slip; bw.slip_power = slip_power;
+      bw.overlap_ratio = overlap_ratio; bw.overlap_particle = overlap_particle;
+      bw.shortened = shortened; bw.touching = touching;
       bw.deferred = bw.first_source < b_lo;
       if (!bw.deferred) finalize(b);
       const double took = omp_get_wtime() - started;

@@ -45,6 +45,13 @@ template <PackType P> ARKDEM_INLINE P vsqrt(P a) {
 }
 ARKDEM_INLINE double select(bool m, double a, double b) { return m ? a : b; }
 template <PackType P> ARKDEM_INLINE P select(Mask<P> m, P a, P b) { return m ? a : b; }
+// Whether any lane of a comparison holds (a scalar comparison: itself). Lets a law skip work that no lane needs.
+ARKDEM_INLINE bool any(bool m) { return m; }
+template <class M> requires(!std::is_same_v<M, bool>) ARKDEM_INLINE bool any(M m) {
+  bool r = false;
+  for (int k = 0; k < static_cast<int>(sizeof(M) / sizeof(m[0])); ++k) r |= m[k] != 0;
+  return r;
+}
 // A number as a T (every lane).
 template <class T> ARKDEM_INLINE constexpr T splat(double v) { if constexpr (std::is_same_v<T, double>) return v; else return T{} + v; }
 

@@ -36,16 +36,20 @@ ARKDEM_INLINE TangentialResultT<T> tangential_force(const ContactGeometryT<T>& g
   const Vec3T<T> f_damp = -gamma * vsqrt(g.m_eff * k_t) * g.v_t;
   Vec3T<T> f = -k_t * xi + f_damp;
   const T limit = mu * select(f_normal > 0, f_normal, T{});
-  const T fmag = norm(f);
   // Gross sliding (|f| > limit): the total force is the Coulomb force. The spring keeps its trial extension unless
   // that alone exceeds the limit, then it is shortened to the limit; whatever the force holds beyond the spring is
   // viscous. So the spring never stores more than 1/2 limit^2 / k_t, nor more than the relative displacement put
-  // into it, and the cap cannot create energy. (Written with selects: every lane of a pack runs the same code.)
-  const auto sliding = fmag > limit;
-  f = select(sliding, f * select(fmag > 0, limit / fmag, T{}), f);
-  const T spring = k_t * vsqrt(norm2(xi));
-  const auto shortened = sliding & (spring > limit);
-  xi = select(shortened, xi * (limit / spring), xi);
+  // into it, and the cap cannot create energy. (Written with selects: every lane of a pack runs the same code; the
+  // square roots and divisions of sliding are skipped when no lane slides, as most contacts of a bed stick.)
+  const auto sliding = norm2(f) > limit * limit;
+  Mask<T> shortened{};
+  if (any(sliding)) {
+    const T fmag = norm(f);
+    f = select(sliding, f * select(fmag > 0, limit / fmag, T{}), f);
+    const T spring = k_t * vsqrt(norm2(xi));
+    shortened = sliding & (spring > limit);
+    xi = select(shortened, xi * (limit / spring), xi);
+  }
   r.force = f;
   r.history = xi;
   r.energy = 0.5 * k_t * norm2(xi);

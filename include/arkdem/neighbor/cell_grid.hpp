@@ -1,5 +1,5 @@
 // Candidate contacts within a skin: particle pairs with |xi - xj| < ri + rj + skin and particle-wall pairs with
-// signed distance < r + skin. Built on a uniform cell grid (serial, O(N)); a brute-force O(N^2) reference sits
+// signed distance < r + skin. Built on a uniform cell grid (O(N), rows in parallel); a brute-force O(N^2) reference sits
 // beside it for the tests. Lists are sorted lexicographically (first, second), first < second.
 #pragma once
 #include <cstdint>
