@@ -204,6 +204,10 @@ class DemSystem {
   // the processor has it), so that tests can compare every width the machine can run.
   void use_build_width_kernel(bool on) { build_width_only_ = on; }
   int kernel_lanes() const;  // contacts per law evaluation in the sweep: 1 (reference loop), 2, 4 or 8
+  // The sweep's first block for each of nt threads (nt + 1 entries; blocks of block_size() particles), balanced by
+  // the blocks' measured sweep times. A pass over the particles between sweeps (velocity Verlet's opening kick) takes
+  // the same ranges, so that each thread finds its particles in its own cache.
+  const std::vector<std::size_t>& thread_blocks(int nt);
   // Deactivates particles whose centre left the simulation domain; returns how many did.
   std::size_t apply_domain();
 
@@ -231,8 +235,6 @@ class DemSystem {
 
  private:
   template <class Law, bool Rot> void sweep(const StateView& s, double h);
-  // The sweep's first block for each of nt threads (nt + 1 entries), balanced by estimated work.
-  const std::vector<std::size_t>& thread_blocks(int nt);
   void bond_forces(const StateView& s, double h);
   void mark_bonded_pairs();
   // Re-orders the particles by cell (before a rebuild's list build): false if the order was already that.

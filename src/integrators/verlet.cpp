@@ -4,6 +4,8 @@
 #include <cstdint>
 #include <stdexcept>
 
+#include <omp.h>
+
 #include "arkdem/integrators/kick.hpp"
 #include "arkdem/parallel.hpp"
 #include "arkdem/rhs.hpp"
@@ -45,10 +47,23 @@ double drift_kick(DemSystem& sys, double c, double drift) {
   thread_local std::vector<double> buf;  // the calling thread's; the loop uses a plain pointer
   buf.assign(3 * nc, 0.0);
   double* part = buf.data();
-#pragma omp parallel for schedule(static) if (n >= kParallelMin)
-  for (std::size_t k = 0; k < nc; ++k)
-    part[3 * k] = kick_range(sys, c, drift, k * kSumChunk, std::min(n, (k + 1) * kSumChunk), &part[3 * k + 1],
-                             &part[3 * k + 2]);
+  // Each thread kicks the particles it sweeps (DemSystem::thread_blocks): with an even split of its own, up to a
+  // fifth of the particles moved between the two cores' caches twice a step in a settling bed (13 % of a 1e4 run on
+  // two threads). Which thread kicks a chunk changes no result.
+  const std::vector<std::size_t>& blocks = sys.thread_blocks(omp_get_max_threads());
+  const std::size_t per_block = sys.block_size() / kSumChunk;  // chunks per sweep block
+  const bool aligned = sys.block_size() % kSumChunk == 0;
+#pragma omp parallel if (n >= kParallelMin)
+  {
+    const std::size_t nt = static_cast<std::size_t>(omp_get_num_threads());
+    const std::size_t t = static_cast<std::size_t>(omp_get_thread_num());
+    const bool same = aligned && blocks.size() == nt + 1;
+    const std::size_t c0 = same ? std::min(nc, blocks[t] * per_block) : nc * t / nt;
+    const std::size_t c1 = same ? std::min(nc, blocks[t + 1] * per_block) : nc * (t + 1) / nt;
+    for (std::size_t k = c0; k < c1; ++k)
+      part[3 * k] = kick_range(sys, c, drift, k * kSumChunk, std::min(n, (k + 1) * kSumChunk), &part[3 * k + 1],
+                               &part[3 * k + 2]);
+  }
   double total = 0, max_d2 = 0, field = 0;
   for (std::size_t k = 0; k < nc; ++k) {
     total += part[3 * k];
