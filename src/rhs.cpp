@@ -133,6 +133,8 @@ void DemSystem::update_neighbors_with(double max_d2) {
     ++reorders_;
   x_at_build_.resize(n);
   double x_max = 0;
+  // in parallel, so that no one thread pulls every particle's position into its cache (a maximum: in any order)
+#pragma omp parallel for reduction(max : x_max) schedule(static) if (n >= kParallelMin)
   for (std::size_t i = 0; i < n; ++i) {
     x_at_build_[i] = to_float(state_.x[i]);
     x_max = std::max({x_max, std::fabs(state_.x[i].x), std::fabs(state_.x[i].y), std::fabs(state_.x[i].z)});
@@ -778,8 +780,14 @@ std::size_t DemSystem::commit_bonds() {
 std::size_t DemSystem::apply_domain() {
   if (!scene_.simulator.domain) return 0;
   const Domain& dom = *scene_.simulator.domain;
+  // Whether any active particle left, in parallel (every step; usually none did); then those in index order.
+  const std::size_t n = state_.size();
+  bool any_left = false;
+#pragma omp parallel for reduction(|| : any_left) schedule(static) if (n >= kParallelMin)
+  for (std::size_t i = 0; i < n; ++i) any_left = any_left || (state_.active[i] && !dom.contains(state_.x[i]));
+  if (!any_left) return 0;
   std::size_t count = 0;
-  for (std::size_t i = 0; i < state_.size(); ++i) {
+  for (std::size_t i = 0; i < n; ++i) {
     if (state_.active[i] && !dom.contains(state_.x[i])) {
       state_.active[i] = 0;
       ++count;
