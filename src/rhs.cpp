@@ -357,9 +357,10 @@ inline bool finite3(const Vec3& a) { return std::isfinite(a.x) && std::isfinite(
 // Contiguous block ranges for `nt` threads with about equal work each. A block's cost is its sweep's measured time
 // (smoothed over sweeps); before its first sweep, an estimate in nanoseconds on this processor (one thread, 1e4
 // lattice and bed): 3 per candidate pair (the compaction), 30 per touching contact, 8 per particle. In a settling
-// bed the contacts gather in the bottom blocks, and equal block counts left one thread most of the work; an
-// estimate alone put too much on the other thread (contacts in a bed cost less than in a gas). Which thread sweeps a
-// block changes nothing in the results (the blocks and their order of sums are fixed), only the time.
+// bed the contacts gather in the bottom blocks, and equal block counts left one thread most of the work; the estimate
+// alone, tried first, erred the other way (at the end of the 1e4 lattice run the thread with the gas blocks swept a
+// third longer than the one with the bed). Which thread sweeps a block changes nothing in the results (the blocks
+// and their order of sums are fixed), only the time.
 const std::vector<std::size_t>& DemSystem::thread_blocks(int nt) {
   const std::size_t n = state_.size();
   const std::size_t nb = (n + block_ - 1) / block_;
