@@ -82,6 +82,17 @@ ARKDEM_AVX2 Soa transpose(Pack4 a0, Pack4 a1, Pack4 a2) {
           __builtin_shuffle(tz, a2, Index4{0, 1, 4, 7})};
 }
 ARKDEM_AVX2 double hsum(Pack4 s) { return (s[0] + s[1]) + (s[2] + s[3]); }
+// u += s g for four particles' 12 components (s: one number per particle), work += d . (u_old + u_new); returns the
+// new u as its three registers (x0 y0 z0 x1 | y1 z1 x2 y2 | z2 x3 y3 z3, not transposed).
+struct Aos { Pack4 r0, r1, r2; };
+ARKDEM_AVX2 Aos kick12(double* u, const double* g, const double* d, Pack4 s4, Pack4& work) {
+  const Spread s = spread(s4);
+  const Pack4 u0 = load4(u), u1 = load4(u + 4), u2 = load4(u + 8);
+  const Pack4 n0 = u0 + s.a * load4(g), n1 = u1 + s.b * load4(g + 4), n2 = u2 + s.c * load4(g + 8);
+  store4(u, n0); store4(u + 4, n1); store4(u + 8, n2);
+  work += load4(d) * (u0 + n0) + load4(d + 4) * (u1 + n1) + load4(d + 8) * (u2 + n2);
+  return {n0, n1, n2};
+}
 
 template <bool Rot, bool Drift>
 [[gnu::target("avx2")]] KickSums kick4(const KickArrays& a, double c, double drift, std::size_t k0, std::size_t k1) {
@@ -100,19 +111,10 @@ template <bool Rot, bool Drift>
       continue;
     }
     const std::size_t q = 3 * i;
-    const Spread cm = spread(cv * load4(a.inv_mass + i));
-    const Pack4 v0 = load4(v + q), v1 = load4(v + q + 4), v2 = load4(v + q + 8);
-    const Pack4 n0 = v0 + cm.a * load4(f + q), n1 = v1 + cm.b * load4(f + q + 4), n2 = v2 + cm.c * load4(f + q + 8);
-    store4(v + q, n0); store4(v + q + 4, n1); store4(v + q + 8, n2);
-    work += load4(fd + q) * (v0 + n0) + load4(fd + q + 4) * (v1 + n1) + load4(fd + q + 8) * (v2 + n2);
-    if constexpr (Rot) {
-      const Spread ci = spread(cv * load4(a.inv_inertia + i));
-      const Pack4 w0 = load4(w + q), w1 = load4(w + q + 4), w2 = load4(w + q + 8);
-      const Pack4 m0 = w0 + ci.a * load4(t + q), m1 = w1 + ci.b * load4(t + q + 4), m2 = w2 + ci.c * load4(t + q + 8);
-      store4(w + q, m0); store4(w + q + 4, m1); store4(w + q + 8, m2);
-      work += load4(td + q) * (w0 + m0) + load4(td + q + 4) * (w1 + m1) + load4(td + q + 8) * (w2 + m2);
-    }
+    const Aos nv = kick12(v + q, f + q, fd + q, cv * load4(a.inv_mass + i), work);
+    if constexpr (Rot) kick12(w + q, t + q, td + q, cv * load4(a.inv_inertia + i), work);
     if constexpr (Drift) {
+      const Pack4 n0 = nv.r0, n1 = nv.r1, n2 = nv.r2;
       const Pack4 dx0 = dv * n0, dx1 = dv * n1, dx2 = dv * n2;
       const Pack4 x0 = load4(x + q) + dx0, x1 = load4(x + q + 4) + dx1, x2 = load4(x + q + 8) + dx2;
       store4(x + q, x0); store4(x + q + 4, x1); store4(x + q + 8, x2);
