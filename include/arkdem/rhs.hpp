@@ -10,6 +10,7 @@
 #include "arkdem/contact/pair_params.hpp"
 #include "arkdem/bond/beam_bond.hpp"
 #include "arkdem/checkpoint.hpp"
+#include "arkdem/field.hpp"
 #include "arkdem/neighbor/cell_grid.hpp"
 #include "arkdem/scene.hpp"
 #include "arkdem/state.hpp"
@@ -231,7 +232,9 @@ class DemSystem {
   // Verlet's drift) or as x_new - x_old (an RK step); the field's part is field_work() per particle.
   double applied_force_work(double scale, const Vec3* v) const;
   double applied_force_work(const Vec3* x_old, const Vec3* x_new) const;
-  double field_work(std::size_t i, const Vec3& dx) const { return props_.mass[i] * dot(scene_.simulator.external_acceleration, dx); }
+  double field_work(std::size_t i, const Vec3& dx) const {
+    return arkdem::field_work(props_.mass[i], scene_.simulator.external_acceleration, dx);
+  }
 
  private:
   template <class Law, bool Rot> void sweep(const StateView& s, double h);

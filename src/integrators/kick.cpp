@@ -3,6 +3,7 @@
 #include <algorithm>
 #include <cstring>
 
+#include "arkdem/field.hpp"
 #include "arkdem/simd.hpp"
 
 namespace arkdem {
@@ -44,7 +45,7 @@ KickSums kick_loop(const KickArrays& a, double c, double drift, std::size_t k0, 
         r2 += e * e;
       }
       d2 = std::max(d2, r2);
-      fw += a.mass[i] * dot(a.field, dx);
+      fw += field_work(a.mass[i], a.field, dx);
     }
   }
   return {work, d2, fw};
@@ -100,7 +101,7 @@ template <bool Rot, bool Drift>
   const double* __restrict f = a.f; const double* __restrict t = a.t;
   const double* __restrict fd = a.fd; const double* __restrict td = a.td;
   const Pack4 cv = splat<Pack4>(c), dv = splat<Pack4>(drift);
-  const Pack4 gx = splat<Pack4>(a.field.x), gy = splat<Pack4>(a.field.y), gz = splat<Pack4>(a.field.z);
+  const Vec3T<Pack4> g4{splat<Pack4>(a.field.x), splat<Pack4>(a.field.y), splat<Pack4>(a.field.z)};
   Pack4 work = {}, d2 = {}, fw = {};
   KickSums tail{};
   std::size_t i = k0;
@@ -123,7 +124,7 @@ template <bool Rot, bool Drift>
       const Pack4 r2 = (s.x + s.y) + s.z;  // the loop's ((0 + ex^2) + ey^2) + ez^2, lane by lane
       d2 = d2 < r2 ? r2 : d2;
       const Soa d = transpose(dx0, dx1, dx2);
-      fw += load4(a.mass + i) * ((gx * d.x + gy * d.y) + gz * d.z);
+      fw += field_work(load4(a.mass + i), g4, Vec3T<Pack4>{d.x, d.y, d.z});
     }
   }
   const KickSums rest = kick_loop<Rot, Drift>(a, c, drift, i, k1);
@@ -149,8 +150,8 @@ KickSums kick_reference(const KickArrays& a, double c, double drift, std::size_t
   return dispatch_loop(a, c, drift, k0, k1);
 }
 
-KickSums kick(const KickArrays& a, double c, double drift, std::size_t k0, std::size_t k1, bool reference_only) {
-  if (reference_only || !kick_vectorised()) return dispatch_loop(a, c, drift, k0, k1);
+KickSums kick(const KickArrays& a, double c, double drift, std::size_t k0, std::size_t k1) {
+  if (!kick_vectorised()) return dispatch_loop(a, c, drift, k0, k1);
   const bool rot = a.w != nullptr;
   if (drift != 0) return rot ? kick4<true, true>(a, c, drift, k0, k1) : kick4<false, true>(a, c, drift, k0, k1);
   return rot ? kick4<true, false>(a, c, 0, k0, k1) : kick4<false, false>(a, c, 0, k0, k1);

@@ -19,7 +19,7 @@ struct KickArrays {
   const double* inv_mass; const double* inv_inertia; const double* mass;
   const float* x_build;  // positions at the last neighbour build
   const std::uint8_t* active;
-  Vec3 field;  // the external acceleration (its work over the drift: m g . dx per particle)
+  Vec3 field;  // the external acceleration (its work over the drift: field_work(), arkdem/field.hpp)
 };
 
 struct KickSums {
@@ -32,9 +32,8 @@ struct KickSums {
 
 // The active particles of [k0, k1); drift = 0: the kick alone.
 KickSums kick_reference(const KickArrays& a, double c, double drift, std::size_t k0, std::size_t k1);
-// The same, four particles at a time where the processor has AVX2 (a build for a processor with AVX2 compiles the
-// same loop for its own target); `reference_only` forces the plain loop.
-KickSums kick(const KickArrays& a, double c, double drift, std::size_t k0, std::size_t k1, bool reference_only = false);
+// The same, four particles at a time where the processor has AVX2.
+KickSums kick(const KickArrays& a, double c, double drift, std::size_t k0, std::size_t k1);
 // Whether kick() runs the 4-particle loop on this processor.
 bool kick_vectorised();
 
