@@ -20,6 +20,7 @@ PairParams kernel_params() {  // Hertz-Mindlin constants of the peer scene's ord
   p.g_star = 2.1e6;
   p.gamma = 0.39;
   p.mu_s = 0.5;
+  p.tangential_damping = tangential_damping_scale(p);
   return p;
 }
 

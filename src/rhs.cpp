@@ -301,7 +301,7 @@ inline void add_push(ForceOutput& o, std::uint32_t k, const Push& c) {
 // entry), a pack of lanes_of<P> contacts per law evaluation. kChunk contacts per call.
 constexpr int kChunk = 64;
 enum Column { DX = 0, RI = 3, RJ, MI, MJ, VI, VJ = 10, WI = 13, WJ = 16, XI = 19, NCOL = 22 };
-enum Result { F = 0, TI = 3, TJ = 6, HI = 9, FN = 12, EN, FD, TDI = 17, TDJ = 20, SL = 23, SP, SH, NN, RATIO = 29, VT,
+enum Result { F = 0, TI = 3, TJ = 6, HI = 9, FN = 12, EN, FD, TDI = 17, TDJ = 20, SL = 23, SP, SH, NN, OV = 29, VT,
               NRES = 33 };
 using Columns = double[NCOL][kChunk];
 using Results = double[NRES][kChunk];
@@ -320,8 +320,7 @@ ARKDEM_INLINE void evaluate_columns(const PairParams& pp, const Columns& col, Re
     out3(F, r.force); out3(HI, r.history); out(FN, r.f_normal); out(EN, r.energy); out3(FD, r.damping_force);
     out(SL, r.slip_loss); out(SP, r.slip_power); out(SH, select(r.shortened, splat<P>(1.0), P{}));
     out3(NN, g.n); out3(VT, g.v_t);
-    const P ri = in(RI), rj = in(RJ);
-    out(RATIO, g.overlap / select(ri < rj, ri, rj));  // overlap / smaller radius, as std::min picks it
+    out(OV, g.overlap);
     if constexpr (Rot) { out3(TI, r.torque_i); out3(TJ, r.torque_j); out3(TDI, r.damping_torque_i); out3(TDJ, r.damping_torque_j); }
   }
 }
@@ -493,13 +492,19 @@ void DemSystem::sweep(const StateView& s, double h) {
       }
       // (2) The contacts. What one contact adds to the block's sums and to its particles, in contact order:
       auto finish = [&](std::uint32_t p, std::uint32_t i, std::uint32_t j, const ContactResult& r, const Vec3& n,
-                        double ratio, const Vec3& v_t) {  // ratio: overlap / smaller radius
+                        double overlap, const Vec3& v_t) {
         o.pair_history[p] = r.history;
         if (hist_rate) o.pair_rate[p] = v_t;
         if (want_forces) { o.pair_fn[p] = r.f_normal; o.pair_ft[p] = std::sqrt(norm2(r.force - r.f_normal * n)); }
         shortened += r.shortened;
         elastic += r.energy; slip += r.slip_loss; slip_power += r.slip_power;
-        if (ratio > overlap_ratio) { overlap_ratio = ratio; overlap_particle = rad[i] <= rad[j] ? i : j; }
+        // the largest overlap / smaller radius; its division only where the ratio may be the block's largest so far
+        // (a bound with room for the product's rounding: the test itself is the ratio's)
+        const double rmin = std::min(rad[i], rad[j]);
+        if (overlap > overlap_ratio * rmin * (1 - 1e-12)) {
+          const double ratio = overlap / rmin;
+          if (ratio > overlap_ratio) { overlap_ratio = ratio; overlap_particle = rad[i] <= rad[j] ? i : j; }
+        }
         // Particle i is this block's; j gets the reaction, directly or through the queue.
         add_push<Rot>(o, i, {r.force, r.torque_i, r.damping_force, r.damping_torque_i});
         const Push to_j{-r.force, r.torque_j, -r.damping_force, r.damping_torque_j};
@@ -537,7 +542,7 @@ void DemSystem::sweep(const StateView& s, double h) {
             r.damping_force = R3(FD); r.slip_loss = res[SL][c]; r.slip_power = res[SP][c]; r.shortened = res[SH][c] != 0;
             if constexpr (Rot) { r.torque_i = R3(TI); r.torque_j = R3(TJ); r.damping_torque_i = R3(TDI); r.damping_torque_j = R3(TDJ); }
             const std::uint32_t p = ct[c0 + c];
-            finish(p, first[p], second[p], r, R3(NN), res[RATIO][c], R3(VT));
+            finish(p, first[p], second[p], r, R3(NN), res[OV][c], R3(VT));
           }
         }
       }
@@ -549,7 +554,7 @@ void DemSystem::sweep(const StateView& s, double h) {
           const ContactGeometry g = pair_geometry<Rot>(d, rad[i], rad[j], mass[i], mass[j], v[i], v[j],
                                                        Rot ? w[i] : Vec3{}, Rot ? w[j] : Vec3{});
           const PairParams& pp = fixed_pair >= 0 ? pp0 : table_.params[table_.lookup(mat[i], mat[j])];
-          finish(p, i, j, evaluate_contact<Law, Rot>(pp, g, s.pair_hist[p], h), g.n, g.overlap / std::min(rad[i], rad[j]), g.v_t);
+          finish(p, i, j, evaluate_contact<Law, Rot>(pp, g, s.pair_hist[p], h), g.n, g.overlap, g.v_t);
         }
       }
       bw.touching_pairs = nc;

@@ -1,5 +1,7 @@
 #include "arkdem/contact/pair_params.hpp"
 
+#include <cmath>
+
 #include "arkdem/contact/damping.hpp"
 
 namespace arkdem {
@@ -38,12 +40,18 @@ PairTable build_pair_table(const Scene& scene) {
     else
       p.gamma = gamma_for_restitution(in.model, in.restitution, in.tensile_cutoff);
     p.tensile_cutoff = in.tensile_cutoff;
+    p.tangential_damping = tangential_damping_scale(p);
     const int k = static_cast<int>(t.params.size());
     t.params.push_back(p);
     t.index[t.slot(in.material_a) * m + t.slot(in.material_b)] = k;
     t.index[t.slot(in.material_b) * m + t.slot(in.material_a)] = k;
   }
   return t;
+}
+
+double tangential_damping_scale(const PairParams& p) {
+  if (p.model == ContactModel::Linear) return p.kn > 0 ? std::sqrt(p.kt / p.kn) : 0.0;
+  return p.e_star > 0 ? std::sqrt(4.0 * p.g_star / p.e_star) : 0.0;
 }
 
 bool PairTable::any_tangential() const {

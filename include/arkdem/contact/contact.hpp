@@ -43,7 +43,8 @@ ARKDEM_INLINE ContactResultT<T> evaluate_contact(const PairParams& p, const Cont
   r.slip_loss = r.slip_power = T{};  // whole struct compiled to a memset, measured at 7 % of the vector kernel)
   r.shortened = Mask<T>{};
   const NormalResultT<T> nr = NormalLaw::eval(p, g.overlap, g.r_eff);
-  T f_damp = damping_force(p.gamma, g.m_eff, nr.stiffness, g.v_n);
+  const T c_n = damping_coefficient(p.gamma, g.m_eff, nr.stiffness);
+  T f_damp = -(c_n * g.v_n);
   if (p.tensile_cutoff) f_damp = select(nr.force + f_damp < 0, -nr.force, f_damp);  // never pull
   r.f_normal = nr.force + f_damp;
   r.force = r.f_normal * g.n;
@@ -51,7 +52,8 @@ ARKDEM_INLINE ContactResultT<T> evaluate_contact(const PairParams& p, const Cont
   r.damping_force = f_damp * g.n;
   if constexpr (Rotation) {
     if (p.tangential()) {
-      const TangentialResultT<T> t = tangential_force(g, xi_old, h, nr.k_t, p.gamma, p.mu_s, r.f_normal);
+      const TangentialResultT<T> t = tangential_force(g, xi_old, h, nr.k_t, c_n * p.tangential_damping, p.mu_s,
+                                                       r.f_normal);
       r.force += t.force;
       r.history = t.history;
       r.energy += t.energy;

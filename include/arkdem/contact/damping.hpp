@@ -1,5 +1,7 @@
 // Viscous damping, one law for every normal and tangential spring:  F_d = -gamma sqrt(m* K) v,
-// K the spring's current stiffness. For a linear spring gamma = 2 zeta gives the closed-form restitution
+// K the spring's current stiffness. Both laws keep k_t / K_n constant (Hertz-Mindlin 4 G*/E*, linear kt/kn), so the
+// tangential coefficient is the normal one times sqrt(k_t / K_n) (PairParams::tangential_damping): one square root
+// per contact fewer. For a linear spring gamma = 2 zeta gives the closed-form restitution
 // zeta = -ln e / sqrt(pi^2 + ln^2 e). For Hertz, K ~ d^{1/2} (Tsuji-type damping): the restitution then depends on
 // gamma only, not on speed, size or material, and gamma is found once by solving the dimensionless impact.
 //
@@ -16,9 +18,10 @@
 
 namespace arkdem {
 
+// The coefficient c = gamma sqrt(m* K) of a spring of stiffness K (the force is -c v).
 template <class T>
-ARKDEM_INLINE T damping_force(double gamma, T m_eff, T stiffness, T velocity) {
-  return -gamma * vsqrt(m_eff * stiffness) * velocity;
+ARKDEM_INLINE T damping_coefficient(double gamma, T m_eff, T stiffness) {
+  return gamma * vsqrt(m_eff * stiffness);
 }
 
 // Linear spring-dashpot without cut-off: gamma = 2 zeta (exact).

@@ -29,12 +29,14 @@ template <bool Rot, class T>
 ARKDEM_INLINE ContactGeometryT<T> pair_geometry(const Vec3T<T>& d, T r_i, T r_j, T m_i, T m_j, const Vec3T<T>& v_i,
                                          const Vec3T<T>& v_j, const Vec3T<T>& w_i, const Vec3T<T>& w_j) {
   ContactGeometryT<T> g;
-  const T rsum = r_i + r_j;
+  const T rsum = r_i + r_j, msum = m_i + m_j;
   const T dist = vsqrt(norm2(d));
   g.n = d * (1.0 / dist);
   g.overlap = rsum - dist;
-  g.r_eff = r_i * r_j / rsum;
-  g.m_eff = m_i * m_j / (m_i + m_j);
+  // R* = Ri Rj / (Ri + Rj) and m* = mi mj / (mi + mj) through one division (the divider is the kernel's bottleneck)
+  const T inv = 1.0 / (rsum * msum);
+  g.r_eff = r_i * r_j * (msum * inv);
+  g.m_eff = m_i * m_j * (rsum * inv);
   g.v_rel = v_i - v_j;
   if constexpr (Rot) {
     g.arm_i = arm_of_first(r_i, g.overlap, g.n);

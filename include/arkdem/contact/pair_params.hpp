@@ -13,6 +13,7 @@ struct PairParams {
   double g_star = 0;     // effective shear modulus  1/G* = sum 2(2-nu)(1+nu)/E (Mindlin)
   double kn = 0, kt = 0; // linear spring constants (linear model)
   double gamma = 0;      // damping coefficient: F_d = -gamma sqrt(m* K) v, K the current contact stiffness
+  double tangential_damping = 0;  // sqrt(k_t / K_n), the same at every overlap (tangential_damping_scale)
   double mu_s = 0, mu_r = 0;
   double restitution = 1;
   bool tensile_cutoff = false;  // clip the total normal force at 0 (no pull)
@@ -33,5 +34,8 @@ struct PairTable {
 };
 
 PairTable build_pair_table(const Scene& scene);
+// sqrt(k_t / K_n) of the interaction's laws: Hertz-Mindlin 8 G* a / (2 E* a) = 4 G*/E*, linear kt / kn (0 without a
+// normal stiffness). The tangential damping coefficient is the normal one times this.
+double tangential_damping_scale(const PairParams& p);
 
 }  // namespace arkdem

@@ -2,7 +2,7 @@
 // Coulomb limit. The kernel is pure: it reads the committed history xi and returns the new history; it never
 // writes in place, so an RK stage can evaluate it without disturbing the committed state.
 //   xi' = rotate(xi onto the current tangent plane, |xi| kept) + v_t h     (h = increment time; 0 for an RK stage)
-//   F_t = -k_t xi' - gamma sqrt(m* k_t) v_t;   if |F_t| > mu F_n (sliding): F_t scaled to mu F_n and the spring
+//   F_t = -k_t xi' - c_t v_t  (c_t = gamma sqrt(m* k_t), damping.hpp);   if |F_t| > mu F_n (sliding): F_t scaled to mu F_n and the spring
 //   shortened to at most the limit, |k_t xi'| <= mu F_n. (LAMMPS sets xi' = -(F_t - F_damp)/k_t instead, which can
 //   store more energy than the limit allows and so creates energy at the onset of sliding.)
 #pragma once
@@ -27,13 +27,13 @@ using TangentialResult = TangentialResultT<double>;
 
 template <class T>
 ARKDEM_INLINE TangentialResultT<T> tangential_force(const ContactGeometryT<T>& g, const Vec3T<T>& xi_old, double h, T k_t,
-                                             double gamma, double mu, T f_normal) {
+                                             T c_t, double mu, T f_normal) {
   TangentialResultT<T> r;  // every field set below
   // Rotate the history into the current tangent plane, keeping its length.
   Vec3T<T> xi = rotate_into_plane(xi_old, g.n);
   const Vec3T<T> xi_rot = xi, dx = g.v_t * h;
   xi += dx;
-  const Vec3T<T> f_damp = -gamma * vsqrt(g.m_eff * k_t) * g.v_t;
+  const Vec3T<T> f_damp = -c_t * g.v_t;
   Vec3T<T> f = -k_t * xi + f_damp;
   const T limit = mu * select(f_normal > 0, f_normal, T{});
   // Gross sliding (|f| > limit): the total force is the Coulomb force. The spring keeps its trial extension unless
