@@ -339,15 +339,35 @@ template <class Law, bool Rot>
                                                          int count, double h) {
   evaluate_columns<Law, Rot, Pack4>(pp, col, res, count, h);
 }
-// Whether this build runs 4-lane AVX2 code: not on a build whose own width is already 4 or 8, and not without
-// optimisation (no inlining at -O0, so `flatten` could not keep the packs inside the AVX2 function).
-bool dispatch_avx2() {
+// Eight lanes in one AVX-512 register (and 32 registers instead of 16: the 4-lane kernel spills).
+template <class Law, bool Rot>
+[[gnu::target("avx512f"), gnu::flatten]] void columns_avx512(const PairParams& pp, const Columns& col, Results& res,
+                                                             int count, double h) {
+  evaluate_columns<Law, Rot, Pack8>(pp, col, res, count, h);
+}
+// Whether this build can dispatch to the 4-lane AVX2 or 8-lane AVX-512 kernel on this processor: only where it is
+// wider than the build's own width, and not without optimisation (no inlining at -O0, so `flatten` could not keep
+// the packs inside the target functions).
+bool can_dispatch(int lanes) {
 #if defined(__OPTIMIZE__)
-  static const bool yes = lanes_of<NativePack> < 4 && __builtin_cpu_supports("avx2");
+  static const bool avx2 = __builtin_cpu_supports("avx2"), avx512 = __builtin_cpu_supports("avx512f");
+  return lanes > lanes_of<NativePack> && (lanes == 4 ? avx2 : lanes == 8 && avx512);
 #else
-  static const bool yes = false;
+  (void)lanes;
+  return false;
 #endif
-  return yes;
+}
+// The kernel width under a lane limit (0: none): the widest this build runs here within it, at least its own.
+int lanes_within(int limit) {
+  int lanes = lanes_of<NativePack>;
+  for (int w : {4, 8})
+    if (can_dispatch(w) && (limit <= 0 || w <= limit)) lanes = w;
+  return lanes;
+}
+template <class Law, bool Rot>
+auto columns_for(int lanes) {
+  if (lanes == lanes_of<NativePack>) return &columns_native<Law, Rot>;
+  return lanes == 8 ? &columns_avx512<Law, Rot> : &columns_avx2<Law, Rot>;
 }
 
 inline bool finite3(const Vec3& a) { return std::isfinite(a.x) && std::isfinite(a.y) && std::isfinite(a.z); }
@@ -520,7 +540,7 @@ void DemSystem::sweep(const StateView& s, double h) {
         // used).
         alignas(64) Columns col;
         alignas(64) Results res;
-        auto columns = dispatch_avx2() && !build_width_only_ ? &columns_avx2<Law, Rot> : &columns_native<Law, Rot>;
+        auto columns = columns_for<Law, Rot>(lanes_within(lane_limit_));
         for (std::uint32_t c0 = 0; c0 < nc; c0 += kChunk) {
           const int m = static_cast<int>(std::min<std::uint32_t>(kChunk, nc - c0));
           const int mp = (m + 7) / 8 * 8;
@@ -627,7 +647,7 @@ void DemSystem::sweep(const StateView& s, double h) {
 
 int DemSystem::kernel_lanes() const {
   if (!uses_vector_kernel()) return 1;
-  return dispatch_avx2() && !build_width_only_ ? 4 : lanes_of<NativePack>;
+  return lanes_within(lane_limit_);
 }
 
 StateView DemSystem::view() const {

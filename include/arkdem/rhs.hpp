@@ -201,9 +201,10 @@ class DemSystem {
   bool uses_vector_kernel() const {
     return !reference_kernel_ && !mixed_models_ && table_.n_materials == 1 && table_.lookup(0, 0) >= 0;
   }
-  // The vector kernel at the build's own register width only (a portable build otherwise runs 4-lane AVX2 code where
-  // the processor has it), so that tests can compare every width the machine can run.
-  void use_build_width_kernel(bool on) { build_width_only_ = on; }
+  // The vector kernel at most `lanes` wide (0: the widest this processor runs; a portable build dispatches to 4-lane
+  // AVX2 or 8-lane AVX-512 code where the processor has it; the build's own width is the narrowest), so that tests
+  // can compare every width the machine can run.
+  void limit_kernel_lanes(int lanes) { lane_limit_ = lanes; }
   int kernel_lanes() const;  // contacts per law evaluation in the sweep: 1 (reference loop), 2, 4 or 8
   // The sweep's first block for each of nt threads (nt + 1 entries; blocks of block_size() particles), balanced by
   // the blocks' measured sweep times. A pass over the particles between sweeps (velocity Verlet's opening kick) takes
@@ -284,7 +285,7 @@ class DemSystem {
   bool need_contact_forces_ = false;
   bool reference_kernel_ = false;
   std::size_t block_ = 1024;  // sweep_block_size(n)
-  bool build_width_only_ = false;
+  int lane_limit_ = 0;
   const BlockPass* after_ = nullptr;  // during compute_forces(h, after) only
   std::vector<std::uint32_t> user_id_;  // user number of each memory position (empty: the same)
   long reorder_every_ = 0;

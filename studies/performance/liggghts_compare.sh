@@ -35,7 +35,8 @@ csv=$stem.csv
 echo "scene,threads,code,rep,steps,loop_s,contacts_per_particle" > "$csv"
 tmp=$(mktemp -d)
 trap 'rm -rf "$tmp"' EXIT
-# the contact kernel's width on this machine (a portable build runs 4-lane AVX2 code where the processor has it)
+# the contact kernel's width on this machine (a portable build runs 4-lane AVX2 or 8-lane AVX-512 code where the
+# processor has it)
 /usr/bin/python3 studies/performance/peer_scene.py 2 2 2 1 verlet > "$tmp/probe.json"
 lanes=$("$exe" run "$tmp/probe.json" -o "$tmp/probe.h5" | sed -n 's/.*contact kernel \([0-9]*\) lane.*/\1/p')
 label="$label, contact kernel of $lanes lanes"

@@ -5,6 +5,7 @@
 #include <gtest/gtest.h>
 
 #include <cstring>
+#include <set>
 #include <string>
 
 #include "arkdem/simulator.hpp"
@@ -46,12 +47,12 @@ json gas(const json& interactions, const std::string& integrator, bool periodic)
 }
 
 // Runs the scene twice, vector kernel and reference loop, comparing the last evaluation's outputs after every step.
-void expect_kernel_agrees(const json& scene, bool build_width) {
+void expect_kernel_agrees(const json& scene, int lanes) {
   Simulator fast(make_scene(scene)), ref(make_scene(scene));
   ref.system().use_reference_kernel(true);
-  fast.system().use_build_width_kernel(build_width);
+  fast.system().limit_kernel_lanes(lanes);
   ASSERT_TRUE(fast.system().uses_vector_kernel());
-  ASSERT_GE(fast.system().kernel_lanes(), 2);
+  ASSERT_EQ(fast.system().kernel_lanes(), lanes);
   ASSERT_EQ(ref.system().kernel_lanes(), 1);
   std::size_t steps = 0, most = 0;
   while (!fast.finished()) {
@@ -85,18 +86,20 @@ void expect_kernel_agrees(const json& scene, bool build_width) {
   EXPECT_EQ(fast.system().energies().dissipated, ref.system().energies().dissipated);
 }
 
-// Every width this machine runs: the build's own, and 4-lane AVX2 code where a portable build dispatches to it.
+// Every width this machine runs: the build's own, and the 4-lane AVX2 and 8-lane AVX-512 code a portable build
+// dispatches to where the processor has them.
 void expect_kernels_agree(const json& scene) {
-  {
-    SCOPED_TRACE("build width");
-    expect_kernel_agrees(scene, true);
-  }
   Simulator probe(make_scene(scene));
-  const int dispatched = probe.system().kernel_lanes();
-  probe.system().use_build_width_kernel(true);
-  if (dispatched != probe.system().kernel_lanes()) {
-    SCOPED_TRACE("dispatched width");
-    expect_kernel_agrees(scene, false);
+  std::set<int> widths;
+  for (int limit : {2, 4, 8}) {
+    probe.system().limit_kernel_lanes(limit);
+    widths.insert(probe.system().kernel_lanes());
+  }
+  probe.system().limit_kernel_lanes(0);
+  EXPECT_EQ(probe.system().kernel_lanes(), *widths.rbegin());  // without a limit: the widest
+  for (int lanes : widths) {
+    SCOPED_TRACE("lanes " + std::to_string(lanes));
+    expect_kernel_agrees(scene, lanes);
   }
 }
 
