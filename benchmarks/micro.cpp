@@ -36,8 +36,8 @@ void BM_HertzMindlinKernel(benchmark::State& st) {
     c.m_eff = 5e-6;
     c.v_t = {0.01 * u(rng), 0.01 * u(rng), 0};
     c.v_n = 0.01 * u(rng);
-    c.arm_i = {0, 0, -1e-3};
-    c.arm_j = {0, 0, 1e-3};
+    c.lever_i = 1e-3;
+    c.lever_j = 1e-3;
   }
   Vec3 xi{1e-7, 0, 0};
   for (auto _ : st)
@@ -65,8 +65,8 @@ void BM_HertzMindlinKernelPack(benchmark::State& st) {
     c.m_eff = splat<P>(5e-6);
     c.v_t = {rnd(0.01, 0), rnd(0.01, 0), P{}};
     c.v_n = rnd(0.01, 0);
-    c.arm_i = {P{}, P{}, splat<P>(-1e-3)};
-    c.arm_j = {P{}, P{}, splat<P>(1e-3)};
+    c.lever_i = splat<P>(1e-3);
+    c.lever_j = splat<P>(1e-3);
   }
   const Vec3T<P> xi{splat<P>(1e-7), P{}, P{}};
   for (auto _ : st)

@@ -512,7 +512,7 @@ void DemSystem::sweep(const StateView& s, double h) {
       }
       // (2) The contacts. What one contact adds to the block's sums and to its particles, in contact order:
       auto finish = [&](std::uint32_t p, std::uint32_t i, std::uint32_t j, const ContactResult& r, const Vec3& n,
-                        double overlap, const Vec3& v_t) {
+                        double overlap, const Vec3& v_t, double r_i, double r_j) {  // r_i, r_j: the radii
         o.pair_history[p] = r.history;
         if (hist_rate) o.pair_rate[p] = v_t;
         if (want_forces) { o.pair_fn[p] = r.f_normal; o.pair_ft[p] = std::sqrt(norm2(r.force - r.f_normal * n)); }
@@ -520,10 +520,10 @@ void DemSystem::sweep(const StateView& s, double h) {
         elastic += r.energy; slip += r.slip_loss; slip_power += r.slip_power;
         // the largest overlap / smaller radius; its division only where the ratio may be the block's largest so far
         // (a bound with room for the product's rounding: the test itself is the ratio's)
-        const double rmin = std::min(rad[i], rad[j]);
+        const double rmin = std::min(r_i, r_j);
         if (overlap > overlap_ratio * rmin * (1 - 1e-12)) {
           const double ratio = overlap / rmin;
-          if (ratio > overlap_ratio) { overlap_ratio = ratio; overlap_particle = rad[i] <= rad[j] ? i : j; }
+          if (ratio > overlap_ratio) { overlap_ratio = ratio; overlap_particle = r_i <= r_j ? i : j; }
         }
         // Particle i is this block's; j gets the reaction, directly or through the queue.
         add_push<Rot>(o, i, {r.force, r.torque_i, r.damping_force, r.damping_torque_i});
@@ -562,7 +562,7 @@ void DemSystem::sweep(const StateView& s, double h) {
             r.damping_force = R3(FD); r.slip_loss = res[SL][c]; r.slip_power = res[SP][c]; r.shortened = res[SH][c] != 0;
             if constexpr (Rot) { r.torque_i = R3(TI); r.torque_j = R3(TJ); r.damping_torque_i = R3(TDI); r.damping_torque_j = R3(TDJ); }
             const std::uint32_t p = ct[c0 + c];
-            finish(p, first[p], second[p], r, R3(NN), res[OV][c], R3(VT));
+            finish(p, first[p], second[p], r, R3(NN), res[OV][c], R3(VT), col[RI][c], col[RJ][c]);
           }
         }
       }
@@ -574,7 +574,7 @@ void DemSystem::sweep(const StateView& s, double h) {
           const ContactGeometry g = pair_geometry<Rot>(d, rad[i], rad[j], mass[i], mass[j], v[i], v[j],
                                                        Rot ? w[i] : Vec3{}, Rot ? w[j] : Vec3{});
           const PairParams& pp = fixed_pair >= 0 ? pp0 : table_.params[table_.lookup(mat[i], mat[j])];
-          finish(p, i, j, evaluate_contact<Law, Rot>(pp, g, s.pair_hist[p], h), g.n, g.overlap, g.v_t);
+          finish(p, i, j, evaluate_contact<Law, Rot>(pp, g, s.pair_hist[p], h), g.n, g.overlap, g.v_t, rad[i], rad[j]);
         }
       }
       bw.touching_pairs = nc;
@@ -597,8 +597,9 @@ void DemSystem::sweep(const StateView& s, double h) {
         g.m_eff = mass[i];
         g.v_rel = v[i];
         if constexpr (Rot) {
-          g.arm_i = -dist * g.n;
-          g.v_rel += cross(w[i], g.arm_i);
+          g.lever_i = dist;  // the contact point on the wall plane
+          g.lever_j = 0;
+          g.v_rel += cross(g.n, dist * w[i]);
           g.w_rel = w[i];
         }
         g.v_n = dot(g.v_rel, g.n);

@@ -61,10 +61,12 @@ ARKDEM_INLINE ContactResultT<T> evaluate_contact(const PairParams& p, const Cont
       r.slip_power = t.slip_power;
       r.shortened = t.shortened;
       r.damping_force += t.damping_force;
-      r.torque_i = cross(g.arm_i, t.force);
-      r.torque_j = cross(g.arm_j, -t.force);
-      r.damping_torque_i = cross(g.arm_i, t.damping_force);
-      r.damping_torque_j = cross(g.arm_j, -t.damping_force);
+      // arm_i x F = -lever_i (n x F), arm_j x (-F) = -lever_j (n x F)
+      const Vec3T<T> nf = cross(g.n, t.force), nd = cross(g.n, t.damping_force);
+      r.torque_i = -g.lever_i * nf;
+      r.torque_j = -g.lever_j * nf;
+      r.damping_torque_i = -g.lever_i * nd;
+      r.damping_torque_j = -g.lever_j * nd;
     }
     if (p.mu_r > 0) {
       const Vec3T<T> m = rolling_torque(g, p.mu_r, r.f_normal);

@@ -15,7 +15,9 @@ struct ContactGeometryT {
   T overlap;        // > 0 when touching
   T r_eff;          // R* = Ri Rj / (Ri + Rj); Ri for a wall
   T m_eff;          // m* likewise
-  Vec3T<T> arm_i, arm_j;  // from each centre to the contact point (zero for a wall's arm)
+  // Lever arms: the contact point lies at -lever_i n from centre i and at +lever_j n from centre j (lever_j = 0 for
+  // a wall). Kept as lengths along n: a torque arm x F is then -lever (n x F), one cross product for both bodies.
+  T lever_i, lever_j;
   Vec3T<T> v_rel;   // velocity of i relative to j at the contact point
   T v_n;            // v_rel . n  (< 0 approaching)
   Vec3T<T> v_t;     // tangential part of v_rel
@@ -39,9 +41,10 @@ ARKDEM_INLINE ContactGeometryT<T> pair_geometry(const Vec3T<T>& d, T r_i, T r_j,
   g.m_eff = m_i * m_j * (rsum * inv);
   g.v_rel = v_i - v_j;
   if constexpr (Rot) {
-    g.arm_i = arm_of_first(r_i, g.overlap, g.n);
-    g.arm_j = arm_of_second(r_j, g.overlap, g.n);
-    g.v_rel += cross(w_i, g.arm_i) - cross(w_j, g.arm_j);
+    g.lever_i = r_i - 0.5 * g.overlap;
+    g.lever_j = r_j - 0.5 * g.overlap;
+    // w_i x arm_i - w_j x arm_j = n x (lever_i w_i + lever_j w_j)
+    g.v_rel += cross(g.n, g.lever_i * w_i + g.lever_j * w_j);
     g.w_rel = w_i - w_j;
   }
   g.v_n = dot(g.v_rel, g.n);
