@@ -339,9 +339,11 @@ template <class Law, bool Rot>
                                                          int count, double h) {
   evaluate_columns<Law, Rot, Pack4>(pp, col, res, count, h);
 }
-// Eight lanes in one AVX-512 register (and 32 registers instead of 16: the 4-lane kernel spills).
+// Eight lanes in one AVX-512 register (and 32 registers instead of 16: the 4-lane kernel spills). With DQ and VL: a
+// comparison's mask register becomes a vector of lanes (vpmovm2q) in one instruction; with AVX-512F alone GCC
+// compared lane by lane in scalar code.
 template <class Law, bool Rot>
-[[gnu::target("avx512f"), gnu::flatten]] void columns_avx512(const PairParams& pp, const Columns& col, Results& res,
+[[gnu::target("avx512f,avx512dq,avx512vl"), gnu::flatten]] void columns_avx512(const PairParams& pp, const Columns& col, Results& res,
                                                              int count, double h) {
   evaluate_columns<Law, Rot, Pack8>(pp, col, res, count, h);
 }
@@ -350,7 +352,9 @@ template <class Law, bool Rot>
 // the packs inside the target functions).
 bool can_dispatch(int lanes) {
 #if defined(__OPTIMIZE__)
-  static const bool avx2 = __builtin_cpu_supports("avx2"), avx512 = __builtin_cpu_supports("avx512f");
+  static const bool avx2 = __builtin_cpu_supports("avx2");
+  static const bool avx512 = __builtin_cpu_supports("avx512f") && __builtin_cpu_supports("avx512dq") &&
+                             __builtin_cpu_supports("avx512vl");
   return lanes > lanes_of<NativePack> && (lanes == 4 ? avx2 : lanes == 8 && avx512);
 #else
   (void)lanes;

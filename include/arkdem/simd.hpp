@@ -5,6 +5,7 @@
 // -ffp-contract=off so that no path fuses multiply-adds), so a vectorised sweep is bitwise the reference sweep, for
 // every pack width.
 #pragma once
+#include <bit>
 #include <cmath>
 #include <type_traits>
 
@@ -44,7 +45,11 @@ template <PackType P> ARKDEM_INLINE P vsqrt(P a) {
   return r;
 }
 ARKDEM_INLINE double select(bool m, double a, double b) { return m ? a : b; }
-template <PackType P> ARKDEM_INLINE P select(Mask<P> m, P a, P b) { return m ? a : b; }
+// As bit operations on the lanes (a mask lane is all ones or all zeros, so each lane is a's or b's exactly): GCC 12
+// compiles `m ? a : b` on 8-lane packs in AVX-512 code to a branch and an extraction per lane.
+template <PackType P> ARKDEM_INLINE P select(Mask<P> m, P a, P b) {
+  return std::bit_cast<P>((std::bit_cast<Mask<P>>(a) & m) | (std::bit_cast<Mask<P>>(b) & ~m));
+}
 // Whether any lane of a comparison holds (a scalar comparison: itself). Lets a law skip work that no lane needs.
 ARKDEM_INLINE bool any(bool m) { return m; }
 template <class M> requires(!std::is_same_v<M, bool>) ARKDEM_INLINE bool any(M m) {
