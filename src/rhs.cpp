@@ -500,19 +500,26 @@ void DemSystem::sweep(const StateView& s, double h) {
         if (act[*it]) o.force[*it] += loaded_force_[static_cast<std::size_t>(it - loaded_.begin())];
       // (1) Compaction: a branch-free pass over the candidates.
       const std::uint32_t p0 = first_offsets_[k0], p1 = first_offsets_[k1];
-      std::uint32_t* ct = contacts.data();
+      // Everything the loop writes through a restrict pointer, its flags in locals: a store through an unqualified
+      // byte pointer (the touch flags) may alias anything, so the compiler reloaded every array's address and the
+      // flags after it, for each candidate.
+      std::uint32_t* __restrict ct = contacts.data();
+      std::uint8_t* __restrict touch = o.pair_touch.data();
+      Vec3* __restrict hist_out = history_ ? o.pair_history.data() : nullptr;
+      Vec3* __restrict rate_out = hist_rate ? o.pair_rate.data() : nullptr;
+      const PeriodicBox box = box_;
       std::uint32_t nc = 0;
       for (std::uint32_t p = p0; p < p1; ++p) {
         const std::uint32_t i = first[p], j = second[p];
-        const Vec3 d = periodic ? box_.min_image(x[i] - x[j]) : x[i] - x[j];
+        const Vec3 d = periodic ? box.min_image(x[i] - x[j]) : x[i] - x[j];
         const double rsum = rad[i] + rad[j];
         const bool t = act[i] & act[j] & (bonded ? !bonded[p] : true) & (norm2(d) < rsum * rsum);
-        o.pair_touch[p] = t;
+        touch[p] = t;
         ct[nc] = p;
         nc += t;
         // an open contact's new history is zero; a closed one's is written in (2) (unconditional stores: whether
         // a candidate touches is as good as random in a dense bed, a branch on it mispredicted)
-        if (history_) { o.pair_history[p] = {}; if (hist_rate) o.pair_rate[p] = {}; }
+        if (hist_out) { hist_out[p] = {}; if (rate_out) rate_out[p] = {}; }
       }
       // (2) The contacts. What one contact adds to the block's sums and to its particles, in contact order:
       auto finish = [&](std::uint32_t p, std::uint32_t i, std::uint32_t j, const ContactResult& r, const Vec3& n,
