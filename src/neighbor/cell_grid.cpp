@@ -249,13 +249,13 @@ void build_wall_pairs(const std::vector<Vec3>& x, const std::vector<double>& rad
                       PairList& out) {
   // Chunks of particles in parallel: counted, then written at their offsets (the serial loop's order).
   const std::size_t n = x.size(), nw = walls.size();
-  constexpr std::size_t kChunk = 4096;
+  constexpr std::size_t kChunk = 1024;
   const std::size_t nc = (n + kChunk - 1) / kChunk;
   auto near = [&](std::size_t i, std::size_t w) {
     return active[i] && dot(x[i] - walls[w].point, walls[w].normal) < radius[i] + skin;
   };
   std::vector<std::size_t> at(nc + 1, 0);
-#pragma omp parallel for schedule(static) if (n >= 4 * kChunk)
+#pragma omp parallel for schedule(static) if (n >= 2 * kChunk)
   for (std::size_t c = 0; c < nc; ++c) {
     std::size_t m = 0;
     for (std::size_t i = c * kChunk, e = std::min(n, i + kChunk); i < e; ++i)
@@ -265,7 +265,7 @@ void build_wall_pairs(const std::vector<Vec3>& x, const std::vector<double>& rad
   for (std::size_t c = 0; c < nc; ++c) at[c + 1] += at[c];
   out.first.resize(at[nc]);
   out.second.resize(at[nc]);
-#pragma omp parallel for schedule(static) if (n >= 4 * kChunk)
+#pragma omp parallel for schedule(static) if (n >= 2 * kChunk)
   for (std::size_t c = 0; c < nc; ++c) {
     std::size_t q = at[c];
     for (std::size_t i = c * kChunk, e = std::min(n, i + kChunk); i < e; ++i)
