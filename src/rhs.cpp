@@ -601,20 +601,7 @@ void DemSystem::sweep(const StateView& s, double h) {
         }
         o.wall_touch[q] = 1;
         ++touching;
-        ContactGeometry g;
-        g.n = wall.normal;
-        g.overlap = rad[i] - dist;
-        g.r_eff = rad[i];
-        g.m_eff = mass[i];
-        g.v_rel = v[i];
-        if constexpr (Rot) {
-          g.lever_i = dist;  // the contact point on the wall plane
-          g.lever_j = 0;
-          g.v_rel += cross(g.n, dist * w[i]);
-          g.w_rel = w[i];
-        }
-        g.v_n = dot(g.v_rel, g.n);
-        g.v_t = g.v_rel - g.v_n * g.n;
+        const ContactGeometry g = wall_geometry<Rot>(wall.normal, dist, rad[i], mass[i], v[i], Rot ? w[i] : Vec3{});
         const PairParams& pp = table_.params[table_.lookup(mat[i], wall.material)];
         const ContactResult r = evaluate_contact<Law, Rot>(pp, g, s.wall_hist[q], h);
         o.wall_history[q] = r.history;

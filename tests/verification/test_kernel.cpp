@@ -54,7 +54,7 @@ void expect_kernel_agrees(const json& scene, int lanes) {
   ASSERT_TRUE(fast.system().uses_vector_kernel());
   ASSERT_EQ(fast.system().kernel_lanes(), lanes);
   ASSERT_EQ(ref.system().kernel_lanes(), 1);
-  std::size_t steps = 0, most = 0;
+  std::size_t steps = 0, most = 0, most_walls = 0;
   while (!fast.finished()) {
     const auto bad_fast = fast.step(), bad_ref = ref.step();
     ASSERT_FALSE(bad_fast) << bad_fast->message();
@@ -77,10 +77,16 @@ void expect_kernel_agrees(const json& scene, int lanes) {
     ASSERT_EQ(a.touching, b.touching);
     ASSERT_EQ(a.shortened, b.shortened);
     most = std::max(most, a.touching_pairs);
+    most_walls = std::max(most_walls, a.touching - a.touching_pairs);
+    ASSERT_TRUE(same_bits(fast.system().wall_history(), ref.system().wall_history())) << "step " << steps;
+    ASSERT_TRUE(same_bits(a.wall_rate, b.wall_rate)) << "step " << steps;
+    ASSERT_TRUE(same_bits(a.wall_fn, b.wall_fn)) << "step " << steps;
+    ASSERT_TRUE(same_bits(a.wall_touch, b.wall_touch)) << "step " << steps;
     ++steps;
   }
   EXPECT_GT(steps, 100u);
   EXPECT_GT(most, 200u);  // many packs, short last packs included
+  EXPECT_GT(most_walls, 8u);  // wall contacts through the vector kernel too (a pack and more)
   EXPECT_TRUE(same_bits(fast.system().state().x, ref.system().state().x));
   EXPECT_TRUE(same_bits(fast.system().state().v, ref.system().state().v));
   EXPECT_EQ(fast.system().energies().dissipated, ref.system().energies().dissipated);

@@ -52,4 +52,26 @@ ARKDEM_INLINE ContactGeometryT<T> pair_geometry(const Vec3T<T>& d, T r_i, T r_j,
   return g;
 }
 
+// The geometry of a sphere of radius r and mass m whose centre lies at `dist` from a plane wall of unit normal n
+// (pointing to the sphere), touching it; the wall is at rest. The one place where a wall contact's geometry is formed.
+template <bool Rot, class T>
+ARKDEM_INLINE ContactGeometryT<T> wall_geometry(const Vec3T<T>& n, T dist, T r, T m, const Vec3T<T>& v,
+                                                const Vec3T<T>& w) {
+  ContactGeometryT<T> g;
+  g.n = n;
+  g.overlap = r - dist;
+  g.r_eff = r;
+  g.m_eff = m;
+  g.v_rel = v;
+  if constexpr (Rot) {
+    g.lever_i = dist;  // the contact point on the wall plane
+    g.lever_j = T{};
+    g.v_rel += cross(g.n, dist * w);
+    g.w_rel = w;
+  }
+  g.v_n = dot(g.v_rel, g.n);
+  g.v_t = g.v_rel - g.v_n * g.n;
+  return g;
+}
+
 }  // namespace arkdem
