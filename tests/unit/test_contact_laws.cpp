@@ -108,3 +108,32 @@ TEST(TangentialLaw, StickingIsASpringAndSlidingIsCoulomb) {
   EXPECT_NEAR(r.history.z, 0.0, 1e-18);
   EXPECT_NEAR(norm(r.history), 5e-3, 1e-15);
 }
+
+TEST(ContactLaws, TangentialDampingFromTheNormalCoefficient) {
+  // The tangential viscous coefficient gamma sqrt(m* k_t) is computed as the normal one gamma sqrt(m* K_n) times
+  // PairParams::tangential_damping = sqrt(k_t / K_n), which must hold at every overlap: Mindlin's k_t = 8 G* a against
+  // Hertz's K_n = 2 E* a (Johnson 1985, eqs. 4.23 and 7.36), so k_t / K_n = 4 G*/E*; constant springs kt / kn.
+  PairParams hertz;
+  hertz.e_star = 5.5e6;
+  hertz.g_star = 2.1e6;
+  hertz.gamma = 0.39;
+  hertz.tangential_damping = tangential_damping_scale(hertz);
+  EXPECT_DOUBLE_EQ(hertz.tangential_damping, 2.0 * std::sqrt(2.1e6 / 5.5e6));
+  const double m_eff = 2.6e-6, r_eff = 5e-4;
+  for (double d : {1e-8, 3e-6, 2e-5}) {
+    const NormalResult nr = HertzNormal::eval(hertz, d, r_eff);
+    const double c_t = damping_coefficient(hertz.gamma, m_eff, nr.stiffness) * hertz.tangential_damping;
+    EXPECT_NEAR(c_t, hertz.gamma * std::sqrt(m_eff * nr.k_t), 1e-13 * c_t) << "overlap " << d;
+  }
+  PairParams lin;
+  lin.model = ContactModel::Linear;
+  lin.kn = 1e5;
+  lin.kt = 8e4;
+  lin.gamma = 0.4;
+  lin.tangential_damping = tangential_damping_scale(lin);
+  const NormalResult nl = LinearNormal::eval(lin, 1e-4, r_eff);
+  const double c_l = damping_coefficient(lin.gamma, m_eff, nl.stiffness) * lin.tangential_damping;
+  EXPECT_NEAR(c_l, lin.gamma * std::sqrt(m_eff * 8e4), 1e-13 * c_l);
+  lin.kn = 0;
+  EXPECT_EQ(tangential_damping_scale(lin), 0.0);  // no normal spring: no scale (and no division by zero)
+}
