@@ -86,7 +86,7 @@ void expect_kernel_agrees(const json& scene, int lanes) {
   }
   EXPECT_GT(steps, 100u);
   EXPECT_GT(most, 200u);  // many packs, short last packs included
-  EXPECT_GT(most_walls, 8u);  // wall contacts through the vector kernel too (a pack and more)
+  EXPECT_GT(most_walls, 8u);  // the scene has wall contacts, so their outputs above were compared too
   EXPECT_TRUE(same_bits(fast.system().state().x, ref.system().state().x));
   EXPECT_TRUE(same_bits(fast.system().state().v, ref.system().state().v));
   EXPECT_EQ(fast.system().energies().dissipated, ref.system().energies().dissipated);
