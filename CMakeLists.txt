@@ -29,6 +29,7 @@ add_library(arkdem_lib
   src/contact/pair_params.cpp
   src/contact/damping_calibration.cpp
   src/neighbor/cell_grid.cpp
+  src/neighbor/compact.cpp
   src/neighbor/reorder.cpp
   src/rhs.cpp
   src/system_order.cpp

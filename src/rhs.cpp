@@ -15,6 +15,7 @@
 #include <omp.h>
 
 #include "arkdem/contact/contact.hpp"
+#include "arkdem/neighbor/compact.hpp"
 
 namespace arkdem {
 
@@ -466,6 +467,9 @@ void DemSystem::sweep(const StateView& s, double h) {
     bw.nonfinite = bad;
     bw.after = after_ ? (*after_)(k0, k1) : 0.0;
   };
+  const bool fast_compaction = !reference_kernel_;  // the reference kernel takes the plain compaction loop
+  position_radius_.resize(n);
+  const CompactInput compact_in{first, second, x, rad, act, position_radius_.data(), bonded, box_};
   if (thread_contacts_.size() < static_cast<std::size_t>(omp_get_max_threads()))
     thread_contacts_.resize(static_cast<std::size_t>(omp_get_max_threads()));
   const std::vector<std::size_t>& split = thread_blocks(omp_get_max_threads());
@@ -481,6 +485,17 @@ void DemSystem::sweep(const StateView& s, double h) {
     if (contacts.size() < contact_room_) contacts.resize(contact_room_ + contact_room_ / 4);
     const bool balanced = split.size() == nt + 1;  // (the team may be smaller than asked for)
     const std::size_t b_lo = balanced ? split[t] : nb * t / nt, b_hi = balanced ? split[t + 1] : nb * (t + 1) / nt;
+    // The records the vector compaction reads, NaN radius for an inactive particle (every thread its own blocks'
+    // particles, then all of them are read: a barrier).
+    if (fast_compaction) {
+      const double nan = std::numeric_limits<double>::quiet_NaN();
+      PositionRadius* __restrict xr = position_radius_.data();
+      for (std::size_t k = b_lo * block_, k1 = std::min(n, b_hi * block_); k < k1; ++k)
+        xr[k] = {x[k].x, x[k].y, x[k].z, act[k] ? rad[k] : nan};
+      if (nt > 1) {
+#pragma omp barrier
+      }
+    }
     for (std::size_t b = b_lo; b < b_hi; ++b) {
       const double started = omp_get_wtime();
       const std::size_t k0 = b * block_, k1 = std::min(n, k0 + block_);
@@ -498,29 +513,14 @@ void DemSystem::sweep(const StateView& s, double h) {
       }
       for (auto it = std::lower_bound(loaded_.begin(), loaded_.end(), k0); it != loaded_.end() && *it < k1; ++it)
         if (act[*it]) o.force[*it] += loaded_force_[static_cast<std::size_t>(it - loaded_.begin())];
-      // (1) Compaction: a branch-free pass over the candidates.
+      // (1) Compaction: the candidates that touch (neighbor/compact.hpp), in candidate order; the reference kernel
+      // takes the plain loop.
       const std::uint32_t p0 = first_offsets_[k0], p1 = first_offsets_[k1];
-      // Everything the loop writes through a restrict pointer, its flags in locals: a store through an unqualified
-      // byte pointer (the touch flags) may alias anything, so the compiler reloaded every array's address and the
-      // flags after it, for each candidate.
-      std::uint32_t* __restrict ct = contacts.data();
-      std::uint8_t* __restrict touch = o.pair_touch.data();
-      Vec3* __restrict hist_out = history_ ? o.pair_history.data() : nullptr;
-      Vec3* __restrict rate_out = hist_rate ? o.pair_rate.data() : nullptr;
-      const PeriodicBox box = box_;
-      std::uint32_t nc = 0;
-      for (std::uint32_t p = p0; p < p1; ++p) {
-        const std::uint32_t i = first[p], j = second[p];
-        const Vec3 d = periodic ? box.min_image(x[i] - x[j]) : x[i] - x[j];
-        const double rsum = rad[i] + rad[j];
-        const bool t = act[i] & act[j] & (bonded ? !bonded[p] : true) & (norm2(d) < rsum * rsum);
-        touch[p] = t;
-        ct[nc] = p;
-        nc += t;
-        // an open contact's new history is zero; a closed one's is written in (2) (unconditional stores: whether
-        // a candidate touches is as good as random in a dense bed, a branch on it mispredicted)
-        if (hist_out) { hist_out[p] = {}; if (rate_out) rate_out[p] = {}; }
-      }
+      const CompactOutput compact_out{contacts.data(), o.pair_touch.data(), history_ ? o.pair_history.data() : nullptr,
+                                      hist_rate ? o.pair_rate.data() : nullptr};
+      const std::uint32_t nc =
+          fast_compaction ? compact(compact_in, p0, p1, compact_out) : compact_reference(compact_in, p0, p1, compact_out);
+      const std::uint32_t* ct = contacts.data();
       // (2) The contacts. What one contact adds to the block's sums and to its particles, in contact order:
       auto finish = [&](std::uint32_t p, std::uint32_t i, std::uint32_t j, const ContactResult& r, const Vec3& n,
                         double overlap, const Vec3& v_t, double r_i, double r_j) {  // r_i, r_j: the radii

@@ -8,6 +8,7 @@ add_executable(arkdem_tests
   unit/test_timestep.cpp
   unit/test_results.cpp
   unit/test_kick.cpp
+  unit/test_compact.cpp
   verification/test_free_fall.cpp
   verification/test_impacts.cpp
   verification/test_energy.cpp

@@ -12,6 +12,7 @@
 #include "arkdem/checkpoint.hpp"
 #include "arkdem/field.hpp"
 #include "arkdem/neighbor/cell_grid.hpp"
+#include "arkdem/neighbor/compact.hpp"
 #include "arkdem/scene.hpp"
 #include "arkdem/state.hpp"
 
@@ -273,6 +274,7 @@ class DemSystem {
   std::vector<BlockWork> blocks_;                             // per block, reused
   // per thread: the touching candidate pairs of the block it sweeps, in list order (room for contact_room_)
   std::vector<std::vector<std::uint32_t>> thread_contacts_;
+  std::vector<PositionRadius> position_radius_;  // the sweep's: what the vector compaction reads
   std::size_t contact_room_ = 0;  // candidates of the largest block
   std::vector<std::size_t> thread_split_;  // thread_blocks()
   std::vector<double> block_cost_;

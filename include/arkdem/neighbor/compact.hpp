@@ -1,0 +1,49 @@
+// The force sweep's first pass over a range of candidate pairs of the neighbour list: which of them touch. A
+// candidate touches where both particles are active, it is not a bonded pair, and the (minimum-image) distance of the
+// centres is below the sum of the radii. Its index goes to the contact list (in candidate order), its touch flag is
+// set, and its new tangential history (and history rate) is zeroed: a touching contact's is written by the kernel.
+// Two implementations of the same test: a plain loop (the reference) and an 8-candidate AVX-512 loop that a portable
+// build calls where the processor has it. Both compute the squared distance and the squared radius sum with the same
+// IEEE operations in the same order, so their contact lists and flags are identical.
+#pragma once
+#include <cstddef>
+#include <cstdint>
+
+#include "arkdem/neighbor/periodic.hpp"
+#include "arkdem/vec3.hpp"
+
+namespace arkdem {
+
+// A particle's centre and radius in one aligned record (NaN radius: inactive), what the vector loop reads: one
+// 32-byte load per particle instead of four gathered doubles.
+struct alignas(32) PositionRadius {
+  double x, y, z, r;
+};
+
+struct CompactInput {
+  const std::uint32_t* first;   // the candidates' particles (first < second)
+  const std::uint32_t* second;
+  const Vec3* x;
+  const double* radius;
+  const std::uint8_t* active;
+  const PositionRadius* position_radius;  // the same positions and radii, NaN radius where inactive (what the vector
+                                          // loop reads; null: the plain loop)
+  const std::uint8_t* bonded;   // per candidate, 1 for a bonded pair (never a contact); null without bonds
+  PeriodicBox box;              // minimum image on its periodic axes
+};
+
+struct CompactOutput {
+  std::uint32_t* contacts;      // room for p1 - p0 entries
+  std::uint8_t* touch;          // per candidate
+  Vec3* history;                // per candidate, zeroed; null without tangential history
+  Vec3* rate;                   // per candidate, zeroed; null unless history rates are wanted
+};
+
+// The candidates [p0, p1); returns how many touch (their indices are out.contacts[0 ..)).
+std::uint32_t compact_reference(const CompactInput& in, std::uint32_t p0, std::uint32_t p1, const CompactOutput& out);
+// The same, eight candidates at a time where the processor has AVX-512 (F, DQ, VL).
+std::uint32_t compact(const CompactInput& in, std::uint32_t p0, std::uint32_t p1, const CompactOutput& out);
+// Whether compact() runs the 8-candidate loop on this processor.
+bool compact_vectorised();
+
+}  // namespace arkdem

@@ -1,0 +1,134 @@
+#include "arkdem/neighbor/compact.hpp"
+
+#include <immintrin.h>
+
+namespace arkdem {
+
+namespace {
+// One candidate: the reference's test, written once for the plain loop and the vector loop's remainder.
+inline bool touches(const CompactInput& in, std::uint32_t p) {
+  const std::uint32_t i = in.first[p], j = in.second[p];
+  const bool periodic = in.box.any();
+  const Vec3 d = periodic ? in.box.min_image(in.x[i] - in.x[j]) : in.x[i] - in.x[j];
+  const double rsum = in.radius[i] + in.radius[j];
+  return in.active[i] & in.active[j] & (in.bonded ? !in.bonded[p] : true) & (norm2(d) < rsum * rsum);
+}
+
+// The plain loop. Everything it writes goes through restrict pointers and its count is a local: a store through an
+// unqualified byte pointer (the touch flags) may alias anything, and the compiler reloaded every array's address
+// after it, for each candidate. The stores are unconditional (whether a candidate touches is as good as random in
+// a dense bed: a branch on it mispredicted).
+std::uint32_t compact_loop(const CompactInput& in, std::uint32_t p0, std::uint32_t p1, const CompactOutput& out) {
+  std::uint32_t* __restrict ct = out.contacts;
+  std::uint8_t* __restrict touch = out.touch;
+  Vec3* __restrict hist = out.history;
+  Vec3* __restrict rate = out.rate;
+  std::uint32_t nc = 0;
+  for (std::uint32_t p = p0; p < p1; ++p) {
+    const bool t = touches(in, p);
+    touch[p] = t;
+    ct[nc] = p;
+    nc += t;
+    if (hist) { hist[p] = {}; if (rate) rate[p] = {}; }
+  }
+  return nc;
+}
+
+#define ARKDEM_AVX512 [[gnu::target("avx512f,avx512dq,avx512vl"), gnu::always_inline]] inline
+
+// Eight records r0 .. r7 (x y z r each) as four 8-lane registers X, Y, Z, R in lane order.
+struct Lanes8 { __m512d x, y, z, r; };
+// The shuffles are GCC vector shuffles, not intrinsics: GCC 12's headers give the intrinsics an undefined start
+// value and warn. (A lambda inside would not have the target: helper functions.)
+ARKDEM_AVX512 __m512d two_records(const PositionRadius& lo, const PositionRadius& hi) {
+  return __builtin_shufflevector(_mm256_load_pd(&lo.x), _mm256_load_pd(&hi.x), 0, 1, 2, 3, 4, 5, 6, 7);
+}
+ARKDEM_AVX512 Lanes8 transpose8(const PositionRadius* rec, const std::uint32_t* k) {
+  const __m512d a0 = two_records(rec[k[0]], rec[k[4]]), a1 = two_records(rec[k[1]], rec[k[5]]);  // [r_a | r_a+4]
+  const __m512d a2 = two_records(rec[k[2]], rec[k[6]]), a3 = two_records(rec[k[3]], rec[k[7]]);
+  // per 128-bit lane: lo = (x x | z z) of two records, hi = (y y | r r)
+  const __m512d l01 = __builtin_shufflevector(a0, a1, 0, 8, 2, 10, 4, 12, 6, 14), h01 = __builtin_shufflevector(a0, a1, 1, 9, 3, 11, 5, 13, 7, 15);
+  const __m512d l23 = __builtin_shufflevector(a2, a3, 0, 8, 2, 10, 4, 12, 6, 14), h23 = __builtin_shufflevector(a2, a3, 1, 9, 3, 11, 5, 13, 7, 15);
+  return {__builtin_shufflevector(l01, l23, 0, 1, 8, 9, 4, 5, 12, 13), __builtin_shufflevector(h01, h23, 0, 1, 8, 9, 4, 5, 12, 13),
+          __builtin_shufflevector(l01, l23, 2, 3, 10, 11, 6, 7, 14, 15), __builtin_shufflevector(h01, h23, 2, 3, 10, 11, 6, 7, 14, 15)};
+}
+
+// d - L nearbyint(d / L), lane by lane (the reference's minimum image on one axis; round to nearest, ties to even,
+// as nearbyint in the default rounding mode).
+ARKDEM_AVX512 __m512d min_image8(__m512d d, double length) {
+  const __m512d l = _mm512_set1_pd(length);
+  const __m512d r = _mm512_maskz_roundscale_pd(0xFF, _mm512_div_pd(d, l), _MM_FROUND_TO_NEAREST_INT | _MM_FROUND_NO_EXC);
+  return _mm512_sub_pd(d, _mm512_mul_pd(l, r));
+}
+
+// Eight candidates per iteration: both particles' records loaded and transposed into lanes (16 loads where gathers
+// of the coordinates and radii made 64: 0.705 -> 0.596 s on the 1e4 lattice), inactive particles excluded through
+// their radius (NaN: no comparison with it holds), the touching candidates' indices packed into the contact list
+// with a compress in a register (a compress straight to memory is microcoded on AMD Zen 4) and an ordinary store.
+[[gnu::target("avx512f,avx512dq,avx512vl")]] std::uint32_t compact8(const CompactInput& in, std::uint32_t p0,
+                                                                   std::uint32_t p1, const CompactOutput& out) {
+  std::uint32_t* __restrict ct = out.contacts;
+  std::uint8_t* __restrict touch = out.touch;
+  double* __restrict hist = reinterpret_cast<double*>(out.history);
+  double* __restrict rate = reinterpret_cast<double*>(out.rate);
+  const bool periodic = in.box.any();
+  const __m256i lane = _mm256_setr_epi32(0, 1, 2, 3, 4, 5, 6, 7);
+  const __m512d zero = _mm512_setzero_pd();
+  std::uint32_t nc = 0;
+  std::uint32_t p = p0;
+  for (; p + 8 <= p1; p += 8) {
+    const Lanes8 a = transpose8(in.position_radius, in.first + p), b = transpose8(in.position_radius, in.second + p);
+    __m512d dx = _mm512_sub_pd(a.x, b.x), dy = _mm512_sub_pd(a.y, b.y), dz = _mm512_sub_pd(a.z, b.z);
+    if (periodic) {
+      if (in.box.periodic[0]) dx = min_image8(dx, in.box.length.x);
+      if (in.box.periodic[1]) dy = min_image8(dy, in.box.length.y);
+      if (in.box.periodic[2]) dz = min_image8(dz, in.box.length.z);
+    }
+    // the reference's (dx dx + dy dy) + dz dz and (r_i + r_j)^2, without fused multiply-adds
+    const __m512d d2 = _mm512_add_pd(_mm512_add_pd(_mm512_mul_pd(dx, dx), _mm512_mul_pd(dy, dy)), _mm512_mul_pd(dz, dz));
+    const __m512d rsum = _mm512_add_pd(a.r, b.r);
+    __mmask8 t = _mm512_cmp_pd_mask(d2, _mm512_mul_pd(rsum, rsum), _CMP_LT_OQ);
+    if (in.bonded) {
+      const __m128i b = _mm_loadl_epi64(reinterpret_cast<const __m128i*>(in.bonded + p));
+      t &= _mm512_testn_epi64_mask(_mm512_maskz_cvtepu8_epi64(0xFF, b), _mm512_maskz_cvtepu8_epi64(0xFF, b));
+    }
+    _mm_storel_epi64(reinterpret_cast<__m128i*>(touch + p), _mm512_maskz_cvtepi64_epi8(0xFF, _mm512_maskz_set1_epi64(t, 1)));
+    const __m256i idx = _mm256_add_epi32(_mm256_set1_epi32(static_cast<int>(p)), lane);
+    _mm256_storeu_si256(reinterpret_cast<__m256i*>(ct + nc), _mm256_maskz_compress_epi32(t, idx));
+    nc += static_cast<std::uint32_t>(__builtin_popcount(t));
+    if (hist) {
+      double* h = hist + 3 * static_cast<std::size_t>(p);
+      _mm512_storeu_pd(h, zero); _mm512_storeu_pd(h + 8, zero); _mm512_storeu_pd(h + 16, zero);
+      if (rate) {
+        double* r = rate + 3 * static_cast<std::size_t>(p);
+        _mm512_storeu_pd(r, zero); _mm512_storeu_pd(r + 8, zero); _mm512_storeu_pd(r + 16, zero);
+      }
+    }
+  }
+  CompactOutput rest = out;
+  rest.contacts = ct + nc;
+  return nc + compact_loop(in, p, p1, rest);
+}
+#undef ARKDEM_AVX512
+}  // namespace
+
+bool compact_vectorised() {
+#if defined(__OPTIMIZE__)
+  static const bool yes = __builtin_cpu_supports("avx512f") && __builtin_cpu_supports("avx512dq") &&
+                          __builtin_cpu_supports("avx512vl");
+#else
+  static const bool yes = false;  // no inlining at -O0: the helpers would be calls
+#endif
+  return yes;
+}
+
+std::uint32_t compact_reference(const CompactInput& in, std::uint32_t p0, std::uint32_t p1, const CompactOutput& out) {
+  return compact_loop(in, p0, p1, out);
+}
+
+std::uint32_t compact(const CompactInput& in, std::uint32_t p0, std::uint32_t p1, const CompactOutput& out) {
+  if (compact_vectorised() && in.position_radius) return compact8(in, p0, p1, out);
+  return compact_loop(in, p0, p1, out);
+}
+
+}  // namespace arkdem
