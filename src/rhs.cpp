@@ -375,6 +375,118 @@ auto columns_for(int lanes) {
   return lanes == 8 ? &columns_avx512<Law, Rot> : &columns_avx2<Law, Rot>;
 }
 
+// Adds a push to a block sum (a particle of the block being swept).
+template <bool Rot>
+inline void add_to(Push& a, const Push& c) {
+  a.f += c.f; a.fd += c.fd;
+  if constexpr (Rot) { a.t += c.t; a.td += c.td; }
+}
+// What contact c of the result columns pushes on particle i and on particle j.
+template <bool Rot>
+inline Push push_on_i(const Results& res, int c) {
+  auto R3 = [&res, c](int k) { return Vec3{res[k][c], res[k + 1][c], res[k + 2][c]}; };
+  if constexpr (Rot) return {R3(F), R3(FD), R3(TI), R3(TDI)};
+  else return {R3(F), R3(FD), {}, {}};
+}
+template <bool Rot>
+inline Push push_on_j(const Results& res, int c) {
+  auto R3 = [&res, c](int k) { return Vec3{res[k][c], res[k + 1][c], res[k + 2][c]}; };
+  if constexpr (Rot) return {-R3(F), -R3(FD), R3(TJ), R3(TDJ)};
+  else return {-R3(F), -R3(FD), {}, {}};
+}
+// Where the pushes of a chunk of contacts go: particle i's to its block sum; particle j's to its block sum, or to the
+// block's queue where j is in a later block.
+struct PushTargets {
+  const std::uint32_t* contacts;  // the chunk's candidate indices
+  const std::uint32_t* first;
+  const std::uint32_t* second;
+  Push* sums;                     // the block's sums, sums[k - k0] for particle k
+  std::uint32_t k0, k1;
+  Push* queue;                    // room for every contact of the chunk beyond `queued`
+  std::uint32_t* queue_to;
+};
+// Contacts [c0, m) of the result columns, in contact order; returns the queue's new length.
+template <bool Rot>
+std::size_t push_plain(const Results& res, int c0, int m, const PushTargets& t, std::size_t queued) {
+  for (int c = c0; c < m; ++c) {
+    const std::uint32_t p = t.contacts[c];
+    add_to<Rot>(t.sums[t.first[p] - t.k0], push_on_i<Rot>(res, c));
+    const std::uint32_t j = t.second[p];
+    if (j < t.k1) add_to<Rot>(t.sums[j - t.k0], push_on_j<Rot>(res, c));
+    else { t.queue[queued] = push_on_j<Rot>(res, c); t.queue_to[queued++] = j; }
+  }
+  return queued;
+}
+// The same, four contacts at a time in AVX2: the result rows of four contacts transposed into one push per contact
+// as three 4-lane registers (f, fd.x | fd.y, fd.z, t.x, t.y | t.z, td), each added to its sum with three vector
+// additions instead of twelve scalar ones. A sum is 32-byte aligned, so no register crosses a cache line: a
+// load from a line-crossing store that was just made (the next contact of the same particle) is not forwarded and
+// waits (an 8-lane version over 96-byte sums was no faster than the scalar loop for that). Every number is added as
+// in push_plain (the same IEEE additions, element by element, in contact order; negation is exact), so the sums
+// are bitwise its sums.
+ARKDEM_INLINE Pack4 load4(const double* p) { Pack4 a; std::memcpy(&a, p, sizeof a); return a; }
+ARKDEM_INLINE void store4(double* p, const Pack4& a) { std::memcpy(p, &a, sizeof a); }
+// rows r[0..3] of four columns each -> r[l] = column l
+ARKDEM_INLINE void transpose4x4(Pack4 (&r)[4]) {
+  const Pack4 t0 = __builtin_shufflevector(r[0], r[1], 0, 4, 2, 6), t1 = __builtin_shufflevector(r[0], r[1], 1, 5, 3, 7);
+  const Pack4 t2 = __builtin_shufflevector(r[2], r[3], 0, 4, 2, 6), t3 = __builtin_shufflevector(r[2], r[3], 1, 5, 3, 7);
+  r[0] = __builtin_shufflevector(t0, t2, 0, 1, 4, 5); r[2] = __builtin_shufflevector(t0, t2, 2, 3, 6, 7);
+  r[1] = __builtin_shufflevector(t1, t3, 0, 1, 4, 5); r[3] = __builtin_shufflevector(t1, t3, 2, 3, 6, 7);
+}
+template <bool Rot>
+[[gnu::target("avx2"), gnu::flatten]] std::size_t push_avx2(const Results& res, int m, const PushTargets& t,
+                                                          std::size_t queued) {
+  const std::uint32_t* __restrict ct = t.contacts;
+  const std::uint32_t* __restrict first = t.first;
+  const std::uint32_t* __restrict second = t.second;
+  double* __restrict sums = &t.sums[0].f.x;
+  double* __restrict queue = &t.queue[0].f.x;
+  std::uint32_t* __restrict queue_to = t.queue_to;
+  const std::uint32_t k0 = t.k0, k1 = t.k1;
+  constexpr std::size_t kPush = sizeof(Push) / sizeof(double);
+  int c = 0;
+  for (; c + 4 <= m; c += 4) {
+    auto row = [&res, c](int k) { return load4(&res[k][c]); };
+    const Pack4 zero{};
+    // a push's numbers in order: f (3), fd (3), t (3), td (3); on j: -f, -fd, t_j, td_j
+    Pack4 i0[4] = {row(F), row(F + 1), row(F + 2), row(FD)};
+    Pack4 i1[4] = {row(FD + 1), row(FD + 2), Rot ? row(TI) : zero, Rot ? row(TI + 1) : zero};
+    Pack4 j1[4] = {-i1[0], -i1[1], Rot ? row(TJ) : zero, Rot ? row(TJ + 1) : zero};
+    Pack4 i2[4] = {}, j2[4] = {};
+    transpose4x4(i0); transpose4x4(i1); transpose4x4(j1);
+    if constexpr (Rot) {
+      i2[0] = row(TI + 2); i2[1] = row(TDI); i2[2] = row(TDI + 1); i2[3] = row(TDI + 2);
+      j2[0] = row(TJ + 2); j2[1] = row(TDJ); j2[2] = row(TDJ + 1); j2[3] = row(TDJ + 2);
+      transpose4x4(i2); transpose4x4(j2);
+    }
+#pragma GCC unroll 4
+    for (int l = 0; l < 4; ++l) {
+      const std::uint32_t p = ct[c + l];
+      double* si = sums + kPush * (first[p] - k0);
+      store4(si, load4(si) + i0[l]);
+      store4(si + 4, load4(si + 4) + i1[l]);
+      if constexpr (Rot) store4(si + 8, load4(si + 8) + i2[l]);
+      const std::uint32_t j = second[p];
+      if (j < k1) {
+        double* sj = sums + kPush * (j - k0);
+        store4(sj, load4(sj) - i0[l]);  // x + (-y) and x - y are the same IEEE result
+        store4(sj + 4, load4(sj + 4) + j1[l]);
+        if constexpr (Rot) store4(sj + 8, load4(sj + 8) + j2[l]);
+      } else {
+        double* q = queue + kPush * queued;
+        store4(q, -i0[l]);
+        store4(q + 4, j1[l]);
+        store4(q + 8, j2[l]);
+        queue_to[queued++] = j;
+      }
+    }
+  }
+  return push_plain<Rot>(res, c, m, t, queued);
+}
+// The pushes' loop for a kernel width: the AVX2 one wherever the kernel runs a dispatched width (4 or 8 lanes).
+template <bool Rot>
+auto pushes_for(int lanes) { return lanes >= 4 && can_dispatch(lanes) ? &push_avx2<Rot> : nullptr; }
+
 inline bool finite3(const Vec3& a) { return std::isfinite(a.x) && std::isfinite(a.y) && std::isfinite(a.z); }
 }  // namespace
 
@@ -445,7 +557,7 @@ void DemSystem::sweep(const StateView& s, double h) {
     for (std::size_t src = bw.first_source; src < b; ++src) {
       const BlockWork& from = blocks_[src];
       const std::uint32_t* to = from.push_to.data();
-      for (std::size_t e = 0, ne = from.push_to.size(); e < ne; ++e)
+      for (std::size_t e = 0, ne = from.queued; e < ne; ++e)
         if (to[e] >= k0 && to[e] < k1) add_push<Rot>(o, to[e], from.push[e]);
     }
     // (4) The finiteness check (state and forces: a huge finite velocity can overflow a position), for the RK path
@@ -472,6 +584,7 @@ void DemSystem::sweep(const StateView& s, double h) {
   const CompactInput compact_in{first, second, x, rad, act, position_radius_.data(), bonded, box_};
   if (thread_contacts_.size() < static_cast<std::size_t>(omp_get_max_threads()))
     thread_contacts_.resize(static_cast<std::size_t>(omp_get_max_threads()));
+  if (thread_sums_.size() < thread_contacts_.size()) thread_sums_.resize(thread_contacts_.size());
   const std::vector<std::size_t>& split = thread_blocks(omp_get_max_threads());
 #pragma omp parallel if (nb > 1)
   {
@@ -483,6 +596,9 @@ void DemSystem::sweep(const StateView& s, double h) {
     // per thread, grown only when a rebuild made the largest block larger
     std::vector<std::uint32_t>& contacts = thread_contacts_[t];
     if (contacts.size() < contact_room_) contacts.resize(contact_room_ + contact_room_ / 4);
+    std::vector<Push>& sum_buffer = thread_sums_[t];
+    if (sum_buffer.size() < block_) sum_buffer.resize(block_);
+    Push* const sums = sum_buffer.data();
     const bool balanced = split.size() == nt + 1;  // (the team may be smaller than asked for)
     const std::size_t b_lo = balanced ? split[t] : nb * t / nt, b_hi = balanced ? split[t + 1] : nb * (t + 1) / nt;
     // The records the vector compaction reads, NaN radius for an inactive particle (every thread its own blocks'
@@ -500,19 +616,21 @@ void DemSystem::sweep(const StateView& s, double h) {
       const double started = omp_get_wtime();
       const std::size_t k0 = b * block_, k1 = std::min(n, k0 + block_);
       BlockWork& bw = blocks_[b];
-      bw.push_to.clear(); bw.push.clear();
+      std::size_t queued = 0;
+      // room in the queue for `more` pushes (it only grows)
+      auto queue_room = [&bw, &queued](std::size_t more) {
+        if (bw.push.size() < queued + more) { bw.push.resize(2 * (queued + more)); bw.push_to.resize(2 * (queued + more)); }
+      };
       // The block's totals in locals while its contacts are added up (kept in registers: through `bw` every store
       // to a force array could have changed them, so they went to memory at every contact), stored at the end.
       double elastic = 0, slip = 0, slip_power = 0, overlap_ratio = 0;
       std::int64_t overlap_particle = -1;
       std::size_t shortened = 0, touching = 0;
-      for (std::size_t k = k0; k < k1; ++k) {
-        o.force[k] = act[k] ? mass[k] * gravity : Vec3{};
-        o.damping_force[k] = {};
-        if constexpr (Rot) { o.torque[k] = {}; o.damping_torque[k] = {}; }
-      }
+      // The block's particles' sums (stored into the force arrays when the block's contacts are done): the field's
+      // and the applied loads first.
+      for (std::size_t k = k0; k < k1; ++k) sums[k - k0] = {act[k] ? mass[k] * gravity : Vec3{}, {}, {}, {}};
       for (auto it = std::lower_bound(loaded_.begin(), loaded_.end(), k0); it != loaded_.end() && *it < k1; ++it)
-        if (act[*it]) o.force[*it] += loaded_force_[static_cast<std::size_t>(it - loaded_.begin())];
+        if (act[*it]) sums[*it - k0].f += loaded_force_[static_cast<std::size_t>(it - loaded_.begin())];
       // (1) Compaction: the candidates that touch (neighbor/compact.hpp), in candidate order; the reference kernel
       // takes the plain loop.
       const std::uint32_t p0 = first_offsets_[k0], p1 = first_offsets_[k1];
@@ -521,14 +639,16 @@ void DemSystem::sweep(const StateView& s, double h) {
       const std::uint32_t nc =
           fast_compaction ? compact(compact_in, p0, p1, compact_out) : compact_reference(compact_in, p0, p1, compact_out);
       const std::uint32_t* ct = contacts.data();
-      // (2) The contacts. What one contact adds to the block's sums and to its particles, in contact order:
-      auto finish = [&](std::uint32_t p, std::uint32_t i, std::uint32_t j, const ContactResult& r, const Vec3& n,
-                        double overlap, const Vec3& v_t, double r_i, double r_j) {  // r_i, r_j: the radii
-        o.pair_history[p] = r.history;
+      // (2) The contacts. What one contact adds to the block's totals and its per-contact outputs, in contact order
+      // (its pushes on the particles: below):
+      auto account = [&](std::uint32_t p, std::uint32_t i, std::uint32_t j, const Vec3& history, double f_normal,
+                         const Vec3& force, double energy, double slip_loss, double slip_pw, bool short_, const Vec3& n,
+                         double overlap, const Vec3& v_t, double r_i, double r_j) {  // r_i, r_j: the radii
+        o.pair_history[p] = history;
         if (hist_rate) o.pair_rate[p] = v_t;
-        if (want_forces) { o.pair_fn[p] = r.f_normal; o.pair_ft[p] = std::sqrt(norm2(r.force - r.f_normal * n)); }
-        shortened += r.shortened;
-        elastic += r.energy; slip += r.slip_loss; slip_power += r.slip_power;
+        if (want_forces) { o.pair_fn[p] = f_normal; o.pair_ft[p] = std::sqrt(norm2(force - f_normal * n)); }
+        shortened += short_;
+        elastic += energy; slip += slip_loss; slip_power += slip_pw;
         // the largest overlap / smaller radius; its division only where the ratio may be the block's largest so far
         // (a bound with room for the product's rounding: the test itself is the ratio's)
         const double rmin = std::min(r_i, r_j);
@@ -536,10 +656,6 @@ void DemSystem::sweep(const StateView& s, double h) {
           const double ratio = overlap / rmin;
           if (ratio > overlap_ratio) { overlap_ratio = ratio; overlap_particle = r_i <= r_j ? i : j; }
         }
-        // Particle i is this block's; j gets the reaction, directly or through the queue.
-        add_push<Rot>(o, i, {r.force, r.torque_i, r.damping_force, r.damping_torque_i});
-        const Push to_j{-r.force, r.torque_j, -r.damping_force, r.damping_torque_j};
-        if (j < k1) add_push<Rot>(o, j, to_j); else { bw.push_to.push_back(j); bw.push.push_back(to_j); }
       };
       const PairParams& pp0 = table_.params[fixed_pair < 0 ? 0 : fixed_pair];
       bool vectorised = false;
@@ -551,7 +667,9 @@ void DemSystem::sweep(const StateView& s, double h) {
         // used).
         alignas(64) Columns col;
         alignas(64) Results res;
-        auto columns = columns_for<Law, Rot>(lanes_within(lane_limit_));
+        const int lanes = lanes_within(lane_limit_);
+        auto columns = columns_for<Law, Rot>(lanes);
+        auto pushes = pushes_for<Rot>(lanes);
         for (std::uint32_t c0 = 0; c0 < nc; c0 += kChunk) {
           const int m = static_cast<int>(std::min<std::uint32_t>(kChunk, nc - c0));
           const int mp = (m + 7) / 8 * 8;
@@ -568,13 +686,15 @@ void DemSystem::sweep(const StateView& s, double h) {
           columns(pp0, col, res, mp, h);
           for (int c = 0; c < m; ++c) {
             auto R3 = [&res, c](int k) { return Vec3{res[k][c], res[k + 1][c], res[k + 2][c]}; };
-            ContactResult r;
-            r.force = R3(F); r.history = R3(HI); r.f_normal = res[FN][c]; r.energy = res[EN][c];
-            r.damping_force = R3(FD); r.slip_loss = res[SL][c]; r.slip_power = res[SP][c]; r.shortened = res[SH][c] != 0;
-            if constexpr (Rot) { r.torque_i = R3(TI); r.torque_j = R3(TJ); r.damping_torque_i = R3(TDI); r.damping_torque_j = R3(TDJ); }
             const std::uint32_t p = ct[c0 + c];
-            finish(p, first[p], second[p], r, R3(NN), res[OV][c], R3(VT), col[RI][c], col[RJ][c]);
+            account(p, first[p], second[p], R3(HI), res[FN][c], R3(F), res[EN][c], res[SL][c], res[SP][c], res[SH][c] != 0,
+                    R3(NN), res[OV][c], R3(VT), col[RI][c], col[RJ][c]);
           }
+          // Their pushes, in contact order (the same sums either way: push_avx512's comment).
+          queue_room(static_cast<std::size_t>(m));
+          const PushTargets targets{ct + c0, first, second, sums, static_cast<std::uint32_t>(k0), static_cast<std::uint32_t>(k1),
+                                    bw.push.data(), bw.push_to.data()};
+          queued = pushes ? pushes(res, m, targets, queued) : push_plain<Rot>(res, 0, m, targets, queued);
         }
       }
       if (!vectorised) {
@@ -585,7 +705,14 @@ void DemSystem::sweep(const StateView& s, double h) {
           const ContactGeometry g = pair_geometry<Rot>(d, rad[i], rad[j], mass[i], mass[j], v[i], v[j],
                                                        Rot ? w[i] : Vec3{}, Rot ? w[j] : Vec3{});
           const PairParams& pp = fixed_pair >= 0 ? pp0 : table_.params[table_.lookup(mat[i], mat[j])];
-          finish(p, i, j, evaluate_contact<Law, Rot>(pp, g, s.pair_hist[p], h), g.n, g.overlap, g.v_t, rad[i], rad[j]);
+          const ContactResult r = evaluate_contact<Law, Rot>(pp, g, s.pair_hist[p], h);
+          account(p, i, j, r.history, r.f_normal, r.force, r.energy, r.slip_loss, r.slip_power, r.shortened, g.n, g.overlap,
+                  g.v_t, rad[i], rad[j]);
+          // Particle i is this block's; j gets the reaction, directly or through the queue.
+          add_to<Rot>(sums[i - k0], {r.force, r.damping_force, r.torque_i, r.damping_torque_i});
+          const Push to_j{-r.force, -r.damping_force, r.torque_j, r.damping_torque_j};
+          if (j < k1) add_to<Rot>(sums[j - k0], to_j);
+          else { queue_room(1); bw.push[queued] = to_j; bw.push_to[queued++] = j; }
         }
       }
       bw.touching_pairs = nc;
@@ -611,8 +738,15 @@ void DemSystem::sweep(const StateView& s, double h) {
         elastic += r.energy; slip += r.slip_loss; slip_power += r.slip_power;
         const double ratio = g.overlap / rad[i];
         if (ratio > overlap_ratio) { overlap_ratio = ratio; overlap_particle = i; }
-        add_push<Rot>(o, i, {r.force, r.torque_i, r.damping_force, r.damping_torque_i});
+        add_to<Rot>(sums[i - k0], {r.force, r.damping_force, r.torque_i, r.damping_torque_i});
       }
+      // The block's sums into the force arrays (the pushes queued for its particles are added when it is finished).
+      for (std::size_t k = k0; k < k1; ++k) {
+        const Push& a = sums[k - k0];
+        o.force[k] = a.f; o.damping_force[k] = a.fd;
+        if constexpr (Rot) { o.torque[k] = a.t; o.damping_torque[k] = a.td; }
+      }
+      bw.queued = queued;
       bw.elastic = elastic; bw.slip = slip; bw.slip_power = slip_power;
       bw.overlap_ratio = overlap_ratio; bw.overlap_particle = overlap_particle;
       bw.shortened = shortened; bw.touching = touching;

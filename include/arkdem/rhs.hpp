@@ -97,16 +97,19 @@ struct BondEnds {
   std::uint32_t i, j;
 };
 
-// One contact's push on a particle of a later block: it waits in its block's queue and is applied after the
-// parallel sweep, in block order.
-struct Push {
-  Vec3 f, t, fd, td;
+// What contacts add to a particle: force, its dissipative part, torque, its dissipative part. One contact's push on
+// a particle of a later block waits in its block's queue and is applied when that block is finished, in block
+// order; a block sums its own particles' pushes in such records too (12 doubles, 32-byte aligned, so that the
+// vector sweep adds them as three 4-lane or one 8-lane and one 4-lane register).
+struct alignas(32) Push {
+  Vec3 f, fd, t, td;
 };
 
 // Per-block working set of the force sweep, reused from one evaluation to the next (grown at rebuilds only).
 struct BlockWork {
-  std::vector<std::uint32_t> push_to;   // particle each queued push goes to
-  std::vector<Push> push;
+  std::vector<std::uint32_t> push_to;   // particle each queued push goes to (the first `queued` entries; the
+  std::vector<Push> push;               // vectors only grow)
+  std::size_t queued = 0;
   double elastic = 0, slip = 0, slip_power = 0, power = 0;
   double after = 0;  // the result of compute_forces' per-block pass
   std::size_t first_source = 0;  // the earliest block with a contact reaching this block's particles (set at builds)
@@ -274,6 +277,7 @@ class DemSystem {
   std::vector<BlockWork> blocks_;                             // per block, reused
   // per thread: the touching candidate pairs of the block it sweeps, in list order (room for contact_room_)
   std::vector<std::vector<std::uint32_t>> thread_contacts_;
+  std::vector<std::vector<Push>> thread_sums_;  // per thread: the sums of the block being swept, one per particle
   std::vector<PositionRadius> position_radius_;  // the sweep's: what the vector compaction reads
   std::size_t contact_room_ = 0;  // candidates of the largest block
   std::vector<std::size_t> thread_split_;  // thread_blocks()
