@@ -16,6 +16,7 @@
 
 #include "arkdem/contact/contact.hpp"
 #include "arkdem/neighbor/compact.hpp"
+#include "simd/lanes8.hpp"
 
 namespace arkdem {
 
@@ -375,6 +376,50 @@ auto columns_for(int lanes) {
   return lanes == 8 ? &columns_avx512<Law, Rot> : &columns_avx2<Law, Rot>;
 }
 
+// What the columns of a chunk of contacts are gathered from.
+struct GatherSource {
+  const std::uint32_t* first;
+  const std::uint32_t* second;
+  const PositionRadius* records;  // the sweep's positions and radii (neighbor/compact.hpp)
+  const Vec3* v;
+  const Vec3* w;                  // null without rotation
+  const Vec3* history;            // the committed tangential histories, per candidate
+  const double* mass;
+  PeriodicBox box;
+};
+// The columns of contacts ct[0 .. m), padded to mp (a multiple of 8) with copies of the last one, eight contacts at a
+// time: each particle's position and radius one record, its velocities and the history one 3-vector each, transposed
+// into lanes (simd/lanes8.hpp) and stored a column row at a time. The same numbers as the sweep's plain gather (the
+// separation with the same subtraction and minimum image; a touching contact's particles are active, so their
+// records hold their radii).
+template <bool Rot>
+[[gnu::target("avx512f,avx512dq,avx512vl"), gnu::flatten]] void gather_avx512(Columns& col, int m, int mp,
+                                                                            const std::uint32_t* ct,
+                                                                            const GatherSource& g) {
+  for (int c = 0; c < mp; c += 8) {
+    alignas(32) std::uint32_t p[8], i[8], j[8];
+    for (int l = 0; l < 8; ++l) {
+      p[l] = ct[std::min(c + l, m - 1)];
+      i[l] = g.first[p[l]];
+      j[l] = g.second[p[l]];
+    }
+    const lanes8::Lanes a = lanes8::records(g.records, i), b = lanes8::records(g.records, j);
+    const lanes8::Lanes d = lanes8::separation(a, b, g.box);
+    lanes8::store3(&col[DX][c], &col[DX + 1][c], &col[DX + 2][c], d);
+    _mm512_store_pd(&col[RI][c], a.r); _mm512_store_pd(&col[RJ][c], b.r);
+    const __m256i ii = _mm256_load_si256(reinterpret_cast<const __m256i*>(i));
+    const __m256i jj = _mm256_load_si256(reinterpret_cast<const __m256i*>(j));
+    _mm512_store_pd(&col[MI][c], _mm512_mask_i32gather_pd(_mm512_setzero_pd(), 0xFF, ii, g.mass, 8));
+    _mm512_store_pd(&col[MJ][c], _mm512_mask_i32gather_pd(_mm512_setzero_pd(), 0xFF, jj, g.mass, 8));
+#define ARKDEM_PUT3(k, q) lanes8::store3(&col[k][c], &col[(k) + 1][c], &col[(k) + 2][c], q)
+    ARKDEM_PUT3(VI, lanes8::vectors(g.v, i));
+    ARKDEM_PUT3(VJ, lanes8::vectors(g.v, j));
+    if constexpr (Rot) { ARKDEM_PUT3(WI, lanes8::vectors(g.w, i)); ARKDEM_PUT3(WJ, lanes8::vectors(g.w, j)); }
+    ARKDEM_PUT3(XI, lanes8::vectors(g.history, p));
+#undef ARKDEM_PUT3
+  }
+}
+
 // Adds a push to a block sum (a particle of the block being swept).
 template <bool Rot>
 inline void add_to(Push& a, const Push& c) {
@@ -670,10 +715,12 @@ void DemSystem::sweep(const StateView& s, double h) {
         const int lanes = lanes_within(lane_limit_);
         auto columns = columns_for<Law, Rot>(lanes);
         auto pushes = pushes_for<Rot>(lanes);
+        const GatherSource gather_source{first, second, position_radius_.data(), v, Rot ? w : nullptr, s.pair_hist, mass, box_};
         for (std::uint32_t c0 = 0; c0 < nc; c0 += kChunk) {
           const int m = static_cast<int>(std::min<std::uint32_t>(kChunk, nc - c0));
           const int mp = (m + 7) / 8 * 8;
-          for (int c = 0; c < mp; ++c) {
+          if (lanes == 8) gather_avx512<Rot>(col, m, mp, ct + c0, gather_source);
+          else for (int c = 0; c < mp; ++c) {
             const std::uint32_t p = ct[c0 + std::min(c, m - 1)];
             const std::uint32_t i = first[p], j = second[p];
             const Vec3 d = periodic ? box_.min_image(x[i] - x[j]) : x[i] - x[j];
@@ -690,7 +737,7 @@ void DemSystem::sweep(const StateView& s, double h) {
             account(p, first[p], second[p], R3(HI), res[FN][c], R3(F), res[EN][c], res[SL][c], res[SP][c], res[SH][c] != 0,
                     R3(NN), res[OV][c], R3(VT), col[RI][c], col[RJ][c]);
           }
-          // Their pushes, in contact order (the same sums either way: push_avx512's comment).
+          // Their pushes, in contact order (the same sums either way: push_avx2's comment).
           queue_room(static_cast<std::size_t>(m));
           const PushTargets targets{ct + c0, first, second, sums, static_cast<std::uint32_t>(k0), static_cast<std::uint32_t>(k1),
                                     bw.push.data(), bw.push_to.data()};

@@ -2,6 +2,8 @@
 
 #include <immintrin.h>
 
+#include "../simd/lanes8.hpp"
+
 namespace arkdem {
 
 namespace {
@@ -34,33 +36,6 @@ std::uint32_t compact_loop(const CompactInput& in, std::uint32_t p0, std::uint32
   return nc;
 }
 
-#define ARKDEM_AVX512 [[gnu::target("avx512f,avx512dq,avx512vl"), gnu::always_inline]] inline
-
-// Eight records r0 .. r7 (x y z r each) as four 8-lane registers X, Y, Z, R in lane order.
-struct Lanes8 { __m512d x, y, z, r; };
-// The shuffles are GCC vector shuffles, not intrinsics: GCC 12's headers give the intrinsics an undefined start
-// value and warn. (A lambda inside would not have the target: helper functions.)
-ARKDEM_AVX512 __m512d two_records(const PositionRadius& lo, const PositionRadius& hi) {
-  return __builtin_shufflevector(_mm256_load_pd(&lo.x), _mm256_load_pd(&hi.x), 0, 1, 2, 3, 4, 5, 6, 7);
-}
-ARKDEM_AVX512 Lanes8 transpose8(const PositionRadius* rec, const std::uint32_t* k) {
-  const __m512d a0 = two_records(rec[k[0]], rec[k[4]]), a1 = two_records(rec[k[1]], rec[k[5]]);  // [r_a | r_a+4]
-  const __m512d a2 = two_records(rec[k[2]], rec[k[6]]), a3 = two_records(rec[k[3]], rec[k[7]]);
-  // per 128-bit lane: lo = (x x | z z) of two records, hi = (y y | r r)
-  const __m512d l01 = __builtin_shufflevector(a0, a1, 0, 8, 2, 10, 4, 12, 6, 14), h01 = __builtin_shufflevector(a0, a1, 1, 9, 3, 11, 5, 13, 7, 15);
-  const __m512d l23 = __builtin_shufflevector(a2, a3, 0, 8, 2, 10, 4, 12, 6, 14), h23 = __builtin_shufflevector(a2, a3, 1, 9, 3, 11, 5, 13, 7, 15);
-  return {__builtin_shufflevector(l01, l23, 0, 1, 8, 9, 4, 5, 12, 13), __builtin_shufflevector(h01, h23, 0, 1, 8, 9, 4, 5, 12, 13),
-          __builtin_shufflevector(l01, l23, 2, 3, 10, 11, 6, 7, 14, 15), __builtin_shufflevector(h01, h23, 2, 3, 10, 11, 6, 7, 14, 15)};
-}
-
-// d - L nearbyint(d / L), lane by lane (the reference's minimum image on one axis; round to nearest, ties to even,
-// as nearbyint in the default rounding mode).
-ARKDEM_AVX512 __m512d min_image8(__m512d d, double length) {
-  const __m512d l = _mm512_set1_pd(length);
-  const __m512d r = _mm512_maskz_roundscale_pd(0xFF, _mm512_div_pd(d, l), _MM_FROUND_TO_NEAREST_INT | _MM_FROUND_NO_EXC);
-  return _mm512_sub_pd(d, _mm512_mul_pd(l, r));
-}
-
 // Eight candidates per iteration: both particles' records loaded and transposed into lanes (16 loads where gathers
 // of the coordinates and radii made 64: 0.705 -> 0.596 s on the 1e4 lattice), inactive particles excluded through
 // their radius (NaN: no comparison with it holds), the touching candidates' indices packed into the contact list
@@ -71,19 +46,15 @@ ARKDEM_AVX512 __m512d min_image8(__m512d d, double length) {
   std::uint8_t* __restrict touch = out.touch;
   double* __restrict hist = reinterpret_cast<double*>(out.history);
   double* __restrict rate = reinterpret_cast<double*>(out.rate);
-  const bool periodic = in.box.any();
   const __m256i lane = _mm256_setr_epi32(0, 1, 2, 3, 4, 5, 6, 7);
   const __m512d zero = _mm512_setzero_pd();
   std::uint32_t nc = 0;
   std::uint32_t p = p0;
   for (; p + 8 <= p1; p += 8) {
-    const Lanes8 a = transpose8(in.position_radius, in.first + p), b = transpose8(in.position_radius, in.second + p);
-    __m512d dx = _mm512_sub_pd(a.x, b.x), dy = _mm512_sub_pd(a.y, b.y), dz = _mm512_sub_pd(a.z, b.z);
-    if (periodic) {
-      if (in.box.periodic[0]) dx = min_image8(dx, in.box.length.x);
-      if (in.box.periodic[1]) dy = min_image8(dy, in.box.length.y);
-      if (in.box.periodic[2]) dz = min_image8(dz, in.box.length.z);
-    }
+    const lanes8::Lanes a = lanes8::records(in.position_radius, in.first + p);
+    const lanes8::Lanes b = lanes8::records(in.position_radius, in.second + p);
+    const lanes8::Lanes d = lanes8::separation(a, b, in.box);
+    const __m512d dx = d.x, dy = d.y, dz = d.z;
     // the reference's (dx dx + dy dy) + dz dz and (r_i + r_j)^2, without fused multiply-adds
     const __m512d d2 = _mm512_add_pd(_mm512_add_pd(_mm512_mul_pd(dx, dx), _mm512_mul_pd(dy, dy)), _mm512_mul_pd(dz, dz));
     const __m512d rsum = _mm512_add_pd(a.r, b.r);
@@ -109,7 +80,6 @@ ARKDEM_AVX512 __m512d min_image8(__m512d d, double length) {
   rest.contacts = ct + nc;
   return nc + compact_loop(in, p, p1, rest);
 }
-#undef ARKDEM_AVX512
 }  // namespace
 
 bool compact_vectorised() {
