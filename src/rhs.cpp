@@ -449,12 +449,15 @@ struct PushTargets {
   std::uint32_t k0, k1;
   Push* queue;                    // room for every contact of the chunk beyond `queued`
   std::uint32_t* queue_to;
+  Vec3* history;                  // the new tangential histories, per candidate
+  std::uint32_t candidates_end;   // the block's last candidate + 1; 0 where the compaction zeroed no histories
 };
 // Contacts [c0, m) of the result columns, in contact order; returns the queue's new length.
 template <bool Rot>
 std::size_t push_plain(const Results& res, int c0, int m, const PushTargets& t, std::size_t queued) {
   for (int c = c0; c < m; ++c) {
     const std::uint32_t p = t.contacts[c];
+    t.history[p] = {res[HI][c], res[HI + 1][c], res[HI + 2][c]};
     add_to<Rot>(t.sums[t.first[p] - t.k0], push_on_i<Rot>(res, c));
     const std::uint32_t j = t.second[p];
     if (j < t.k1) add_to<Rot>(t.sums[j - t.k0], push_on_j<Rot>(res, c));
@@ -487,7 +490,8 @@ template <bool Rot>
   double* __restrict sums = &t.sums[0].f.x;
   double* __restrict queue = &t.queue[0].f.x;
   std::uint32_t* __restrict queue_to = t.queue_to;
-  const std::uint32_t k0 = t.k0, k1 = t.k1;
+  double* __restrict history = &t.history[0].x;
+  const std::uint32_t k0 = t.k0, k1 = t.k1, p_end = t.candidates_end;
   constexpr std::size_t kPush = sizeof(Push) / sizeof(double);
   int c = 0;
   for (; c + 4 <= m; c += 4) {
@@ -498,7 +502,8 @@ template <bool Rot>
     Pack4 i1[4] = {row(FD + 1), row(FD + 2), Rot ? row(TI) : zero, Rot ? row(TI + 1) : zero};
     Pack4 j1[4] = {-i1[0], -i1[1], Rot ? row(TJ) : zero, Rot ? row(TJ + 1) : zero};
     Pack4 i2[4] = {}, j2[4] = {};
-    transpose4x4(i0); transpose4x4(i1); transpose4x4(j1);
+    Pack4 hist[4] = {row(HI), row(HI + 1), row(HI + 2), zero};
+    transpose4x4(i0); transpose4x4(i1); transpose4x4(j1); transpose4x4(hist);
     if constexpr (Rot) {
       i2[0] = row(TI + 2); i2[1] = row(TDI); i2[2] = row(TDI + 1); i2[3] = row(TDI + 2);
       j2[0] = row(TJ + 2); j2[1] = row(TDJ); j2[2] = row(TDJ + 1); j2[3] = row(TDJ + 2);
@@ -507,6 +512,11 @@ template <bool Rot>
 #pragma GCC unroll 4
     for (int l = 0; l < 4; ++l) {
       const std::uint32_t p = ct[c + l];
+      // The history: four numbers stored, the fourth (a zero) on the next candidate's first, which is zero already
+      // (it does not touch: the compaction zeroed it) or is written later (a later contact); not past the block's
+      // candidates (the next one may be another thread's).
+      if (p + 1 < p_end) store4(history + 3 * static_cast<std::size_t>(p), hist[l]);
+      else for (int k = 0; k < 3; ++k) history[3 * static_cast<std::size_t>(p) + k] = hist[l][k];
       double* si = sums + kPush * (first[p] - k0);
       store4(si, load4(si) + i0[l]);
       store4(si + 4, load4(si + 4) + i1[l]);
@@ -685,11 +695,10 @@ void DemSystem::sweep(const StateView& s, double h) {
           fast_compaction ? compact(compact_in, p0, p1, compact_out) : compact_reference(compact_in, p0, p1, compact_out);
       const std::uint32_t* ct = contacts.data();
       // (2) The contacts. What one contact adds to the block's totals and its per-contact outputs, in contact order
-      // (its pushes on the particles: below):
-      auto account = [&](std::uint32_t p, std::uint32_t i, std::uint32_t j, const Vec3& history, double f_normal,
-                         const Vec3& force, double energy, double slip_loss, double slip_pw, bool short_, const Vec3& n,
-                         double overlap, const Vec3& v_t, double r_i, double r_j) {  // r_i, r_j: the radii
-        o.pair_history[p] = history;
+      // (its new history and pushes on the particles: below):
+      auto account = [&](std::uint32_t p, std::uint32_t i, std::uint32_t j, double f_normal, const Vec3& force,
+                         double energy, double slip_loss, double slip_pw, bool short_, const Vec3& n, double overlap,
+                         const Vec3& v_t, double r_i, double r_j) {  // r_i, r_j: the radii
         if (hist_rate) o.pair_rate[p] = v_t;
         if (want_forces) { o.pair_fn[p] = f_normal; o.pair_ft[p] = std::sqrt(norm2(force - f_normal * n)); }
         shortened += short_;
@@ -734,13 +743,13 @@ void DemSystem::sweep(const StateView& s, double h) {
           for (int c = 0; c < m; ++c) {
             auto R3 = [&res, c](int k) { return Vec3{res[k][c], res[k + 1][c], res[k + 2][c]}; };
             const std::uint32_t p = ct[c0 + c];
-            account(p, first[p], second[p], R3(HI), res[FN][c], R3(F), res[EN][c], res[SL][c], res[SP][c], res[SH][c] != 0,
+            account(p, first[p], second[p], res[FN][c], R3(F), res[EN][c], res[SL][c], res[SP][c], res[SH][c] != 0,
                     R3(NN), res[OV][c], R3(VT), col[RI][c], col[RJ][c]);
           }
-          // Their pushes, in contact order (the same sums either way: push_avx2's comment).
+          // Their new histories and pushes, in contact order (the same sums either way: push_avx2's comment).
           queue_room(static_cast<std::size_t>(m));
           const PushTargets targets{ct + c0, first, second, sums, static_cast<std::uint32_t>(k0), static_cast<std::uint32_t>(k1),
-                                    bw.push.data(), bw.push_to.data()};
+                                    bw.push.data(), bw.push_to.data(), o.pair_history.data(), history_ ? p1 : 0};
           queued = pushes ? pushes(res, m, targets, queued) : push_plain<Rot>(res, 0, m, targets, queued);
         }
       }
@@ -753,8 +762,9 @@ void DemSystem::sweep(const StateView& s, double h) {
                                                        Rot ? w[i] : Vec3{}, Rot ? w[j] : Vec3{});
           const PairParams& pp = fixed_pair >= 0 ? pp0 : table_.params[table_.lookup(mat[i], mat[j])];
           const ContactResult r = evaluate_contact<Law, Rot>(pp, g, s.pair_hist[p], h);
-          account(p, i, j, r.history, r.f_normal, r.force, r.energy, r.slip_loss, r.slip_power, r.shortened, g.n, g.overlap,
-                  g.v_t, rad[i], rad[j]);
+          o.pair_history[p] = r.history;
+          account(p, i, j, r.f_normal, r.force, r.energy, r.slip_loss, r.slip_power, r.shortened, g.n, g.overlap, g.v_t,
+                  rad[i], rad[j]);
           // Particle i is this block's; j gets the reaction, directly or through the queue.
           add_to<Rot>(sums[i - k0], {r.force, r.damping_force, r.torque_i, r.damping_torque_i});
           const Push to_j{-r.force, -r.damping_force, r.torque_j, r.damping_torque_j};
