@@ -1,5 +1,5 @@
 // Google Benchmark micro-benchmarks (not tests): the contact kernel (one contact, and a pack of the build's width), the
-// list build, one force sweep.
+// list build, one force sweep, the sweep's compaction (plain and dispatched).
 //   build/release/benchmarks/arkdem_micro [--benchmark_filter=...]
 #include <benchmark/benchmark.h>
 
@@ -7,6 +7,7 @@
 
 #include "arkdem/contact/contact.hpp"
 #include "arkdem/neighbor/cell_grid.hpp"
+#include "arkdem/neighbor/compact.hpp"
 #include "arkdem/rhs.hpp"
 #include "arkdem/scene_json.hpp"
 
@@ -115,6 +116,35 @@ void BM_ForceSweep(benchmark::State& st) {
   st.counters["contacts/particle"] = 2.0 * sys.forces().touching_pairs / sys.state().size();
 }
 BENCHMARK(BM_ForceSweep)->Arg(22)->Arg(46)->Unit(benchmark::kMillisecond);
+
+// The sweep's compaction (neighbor/compact.hpp) over the whole candidate list of a 46^3 lattice: argument 0 the plain
+// loop, 1 the dispatched one (8 candidates at a time where the processor has AVX-512).
+void BM_Compaction(benchmark::State& st) {
+  const Scene s = parse_scene(peer_scene(46, 46, 46), "bench");
+  std::vector<Vec3> x;
+  std::vector<double> r;
+  std::vector<PositionRadius> rec;
+  for (const auto& p : s.particles) {
+    x.push_back(p.position); r.push_back(p.radius); rec.push_back({p.position.x, p.position.y, p.position.z, p.radius});
+  }
+  std::vector<std::uint8_t> a(x.size(), 1);
+  PairList list;
+  build_pairs_cell_grid(x, r, a, 5e-4, list, {});
+  const std::size_t np = list.size();
+  std::vector<std::uint32_t> contacts(np);
+  std::vector<std::uint8_t> touch(np);
+  std::vector<Vec3> hist(np);
+  const CompactInput in{list.first.data(), list.second.data(), x.data(), r.data(), a.data(), rec.data(), nullptr, {}};
+  const CompactOutput out{contacts.data(), touch.data(), hist.data(), nullptr};
+  const auto p1 = static_cast<std::uint32_t>(np);
+  for (auto _ : st) {
+    const std::uint32_t nc = st.range(0) ? compact(in, 0, p1, out) : compact_reference(in, 0, p1, out);
+    benchmark::DoNotOptimize(nc);
+  }
+  st.SetItemsProcessed(st.iterations() * np);  // candidates
+  st.counters["vectorised"] = st.range(0) && compact_vectorised();
+}
+BENCHMARK(BM_Compaction)->Arg(0)->Arg(1)->Unit(benchmark::kMicrosecond);
 
 }  // namespace
 

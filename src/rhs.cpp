@@ -126,6 +126,9 @@ void DemSystem::update_neighbors_with(double max_d2) {
   const double room = skin_ - build_slack_;  // what the true displacements may use, rounding of x_build allowed for
   if (room > 0 && 4.0 * max_d2 <= room * room) return;
   ++rebuilds_;
+  // Peak memory at a rebuild of a large system, where the old and the new list are both held: the sweep's position
+  // records (refilled by every sweep) are released for it, and the old list is not kept for the next build (below).
+  if (n >= release_list_min_) std::vector<PositionRadius>().swap(position_radius_);
   if (box_.any())
     for (std::size_t i = 0; i < n; ++i)
       if (state_.active[i]) shift_[i] += box_.wrap(state_.x[i]);
@@ -156,6 +159,11 @@ void DemSystem::update_neighbors_with(double max_d2) {
   // The output's history buffer (rewritten by every evaluation) serves as the new list's committed history.
   if (history_) { transfer_history(pairs_, pair_hist_, scratch_, out_.pair_history); std::swap(pair_hist_, out_.pair_history); }
   std::swap(pairs_, scratch_);
+  // From release_list_min_ particles (kReleaseListMin) the old list goes (its pages back at the trim below) instead
+  // of serving the next build: with it kept, the records of the next sweep came on top of two lists (1e6 lattice,
+  // two threads: 502 MB, over the 500 bytes a particle; without: 481 MB). A smaller system keeps both: no page
+  // faults at its frequent rebuilds.
+  if (n >= release_list_min_) scratch_ = PairList{};
   // Wall pairs through their own scratch list: through scratch_ the wall list would keep the capacity (and resident
   // pages) of a particle-pair list, a third one.
   build_wall_pairs(state_.x, props_.radius, state_.active, scene_.walls, skin_, wall_scratch_);

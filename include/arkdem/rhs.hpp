@@ -90,6 +90,9 @@ inline std::size_t sweep_block_size(std::size_t n) { return n >= 65536 ? 4096 : 
 // kReorderEveryDefault rebuilds (particles drift from their cells slowly; the re-ordering's sort costs about a tenth of a
 // rebuild: 2.5 ms against 22 ms at 1e5, docs/performance.md).
 inline constexpr std::size_t kReorderMinParticles = 4096;
+// From this many particles the old neighbour list is released after a rebuild rather than kept for the next one,
+// and the sweep's position records during a rebuild (peak memory; src/rhs.cpp update_neighbors_with).
+inline constexpr std::size_t kReleaseListMin = std::size_t{1} << 18;
 inline constexpr long kReorderEveryDefault = 20;
 
 // A bond's particles, as memory positions (the scene's Bond holds the user's numbers).
@@ -209,6 +212,9 @@ class DemSystem {
   // AVX2 or 8-lane AVX-512 code where the processor has it; the build's own width is the narrowest), so that tests
   // can compare every width the machine can run.
   void limit_kernel_lanes(int lanes) { lane_limit_ = lanes; }
+  // From how many particles a rebuild releases the old list and the sweep's position records (kReleaseListMin), so
+  // that tests can run that path on a small system.
+  void release_lists_from(std::size_t particles) { release_list_min_ = particles; }
   int kernel_lanes() const;  // contacts per law evaluation in the sweep: 1 (reference loop), 2, 4 or 8
   // The sweep's first block for each of nt threads (nt + 1 entries; blocks of block_size() particles), balanced by
   // the blocks' measured sweep times. A pass over the particles between sweeps (velocity Verlet's opening kick) takes
@@ -291,6 +297,7 @@ class DemSystem {
   bool need_contact_forces_ = false;
   bool reference_kernel_ = false;
   std::size_t block_ = 1024;  // sweep_block_size(n)
+  std::size_t release_list_min_ = kReleaseListMin;
   int lane_limit_ = 0;
   const BlockPass* after_ = nullptr;  // during compute_forces(h, after) only
   std::vector<std::uint32_t> user_id_;  // user number of each memory position (empty: the same)

@@ -34,9 +34,10 @@ Scene frictional_walled_scene(long reorder_every) {
   return make_scene(j);
 }
 
-State run_with(int threads, long reorder_every = 0) {
+State run_with(int threads, long reorder_every = 0, bool release_lists = false) {
   omp_set_num_threads(threads);
   Simulator s(frictional_walled_scene(reorder_every));
+  if (release_lists) s.system().release_lists_from(0);
   std::size_t most = 0;
   while (!s.finished()) {
     EXPECT_FALSE(s.step());
@@ -72,4 +73,15 @@ TEST(Threads, OneAndTwoThreadsBitwiseIdentical) {
   EXPECT_TRUE(same_bits(one.v, two.v));
   ASSERT_FALSE(one.w.empty());
   EXPECT_TRUE(same_bits(one.w, two.w));
+}
+
+// A large system releases its old neighbour list and the sweep's position records at every rebuild (peak memory,
+// DemSystem::release_lists_from): the trajectory is bitwise the one that keeps them, at 1 and 2 threads.
+TEST(Threads, ReleasingTheListsAtRebuildsChangesNothing) {
+  const int before = omp_get_max_threads();
+  const State kept = run_with(2), released = run_with(2, 0, true), released1 = run_with(1, 0, true);
+  omp_set_num_threads(before);
+  EXPECT_TRUE(same_bits(kept.x, released.x) && same_bits(kept.x, released1.x));
+  EXPECT_TRUE(same_bits(kept.v, released.v) && same_bits(kept.v, released1.v));
+  EXPECT_TRUE(same_bits(kept.w, released.w) && same_bits(kept.w, released1.w));
 }
