@@ -475,10 +475,11 @@ std::size_t push_plain(const Results& res, int c0, int m, const PushTargets& t, 
 }
 // The same, four contacts at a time in AVX2: the result rows of four contacts transposed into one push per contact
 // as three 4-lane registers (f, fd.x | fd.y, fd.z, t.x, t.y | t.z, td), each added to its sum with three vector
-// additions instead of twelve scalar ones. A sum is 32-byte aligned, so no register crosses a cache line: a
-// load from a line-crossing store that was just made (the next contact of the same particle) is not forwarded and
-// waits (an 8-lane version over 96-byte sums was no faster than the scalar loop for that). Every number is added as
-// in push_plain (the same IEEE additions, element by element, in contact order; negation is exact), so the sums
+// additions instead of twelve scalar ones. A sum is 32-byte aligned, so no register crosses a cache line (an 8-lane
+// version over 96-byte sums was no faster than the scalar loop, its time on the loads of the sums: probably a load
+// from a just-made line-crossing store, the next contact of the same particle, is not forwarded). Every number is
+// added as in push_plain (the same IEEE additions, element by element, in contact order; negation is exact), so the
+// sums
 // are bitwise its sums.
 ARKDEM_INLINE Pack4 load4(const double* p) { Pack4 a; std::memcpy(&a, p, sizeof a); return a; }
 ARKDEM_INLINE void store4(double* p, const Pack4& a) { std::memcpy(p, &a, sizeof a); }
