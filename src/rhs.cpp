@@ -479,8 +479,7 @@ std::size_t push_plain(const Results& res, int c0, int m, const PushTargets& t, 
 // version over 96-byte sums was no faster than the scalar loop, its time on the loads of the sums: probably a load
 // from a just-made line-crossing store, the next contact of the same particle, is not forwarded). Every number is
 // added as in push_plain (the same IEEE additions, element by element, in contact order; negation is exact), so the
-// sums
-// are bitwise its sums.
+// sums are bitwise its sums.
 ARKDEM_INLINE Pack4 load4(const double* p) { Pack4 a; std::memcpy(&a, p, sizeof a); return a; }
 ARKDEM_INLINE void store4(double* p, const Pack4& a) { std::memcpy(p, &a, sizeof a); }
 // rows r[0..3] of four columns each -> r[l] = column l
