@@ -447,6 +447,9 @@ inline Push push_on_j(const Results& res, int c) {
   if constexpr (Rot) return {-R3(F), -R3(FD), R3(TJ), R3(TDJ)};
   else return {-R3(F), -R3(FD), {}, {}};
 }
+// The same from one contact's result (the reference loop, walls).
+inline Push push_on_i(const ContactResult& r) { return {r.force, r.damping_force, r.torque_i, r.damping_torque_i}; }
+inline Push push_on_j(const ContactResult& r) { return {-r.force, -r.damping_force, r.torque_j, r.damping_torque_j}; }
 // Where the pushes of a chunk of contacts go: particle i's to its block sum; particle j's to its block sum, or to the
 // block's queue where j is in a later block.
 struct PushTargets {
@@ -774,10 +777,9 @@ void DemSystem::sweep(const StateView& s, double h) {
           account(p, i, j, r.f_normal, r.force, r.energy, r.slip_loss, r.slip_power, r.shortened, g.n, g.overlap, g.v_t,
                   rad[i], rad[j]);
           // Particle i is this block's; j gets the reaction, directly or through the queue.
-          add_to<Rot>(sums[i - k0], {r.force, r.damping_force, r.torque_i, r.damping_torque_i});
-          const Push to_j{-r.force, -r.damping_force, r.torque_j, r.damping_torque_j};
-          if (j < k1) add_to<Rot>(sums[j - k0], to_j);
-          else { queue_room(1); bw.push[queued] = to_j; bw.push_to[queued++] = j; }
+          add_to<Rot>(sums[i - k0], push_on_i(r));
+          if (j < k1) add_to<Rot>(sums[j - k0], push_on_j(r));
+          else { queue_room(1); bw.push[queued] = push_on_j(r); bw.push_to[queued++] = j; }
         }
       }
       bw.touching_pairs = nc;
@@ -803,7 +805,7 @@ void DemSystem::sweep(const StateView& s, double h) {
         elastic += r.energy; slip += r.slip_loss; slip_power += r.slip_power;
         const double ratio = g.overlap / rad[i];
         if (ratio > overlap_ratio) { overlap_ratio = ratio; overlap_particle = i; }
-        add_to<Rot>(sums[i - k0], {r.force, r.damping_force, r.torque_i, r.damping_torque_i});
+        add_to<Rot>(sums[i - k0], push_on_i(r));
       }
       // The block's sums into the force arrays (the pushes queued for its particles are added when it is finished).
       for (std::size_t k = k0; k < k1; ++k) {
