@@ -395,15 +395,27 @@ struct GatherSource {
   const double* mass;
   PeriodicBox box;
 };
+// The contacts' particles j are read first here in a step (their records in the compaction), from up to a cell layer
+// beyond the block, and each history of the step once: beyond the caches (N = 1e5) these loads waited on memory, the
+// gather's time per contact 3.5 times the 1e4 bed's. Requesting them kGatherAhead contacts early: dense 1e5 bed, 300
+// steps on one thread, 5.2 -> 4.5 s (median of 5, alternated; distances 16, 32, 64 within noise of each other, 8
+// contacts within the chunk only 10 % less); no change at 1e4.
+constexpr int kGatherAhead = 32;
+inline void prefetch_contact(const GatherSource& g, std::uint32_t p) {
+  const std::uint32_t j = g.second[p];
+  __builtin_prefetch(&g.v[j]);
+  if (g.w) __builtin_prefetch(&g.w[j]);
+  if (g.history) __builtin_prefetch(&g.history[p]);
+}
 // The columns of contacts ct[0 .. m), padded to mp (a multiple of 8) with copies of the last one, eight contacts at a
 // time: each particle's position and radius one record, its velocities and the history one 3-vector each, transposed
 // into lanes (simd/lanes8.hpp) and stored a column row at a time. The same numbers as the sweep's plain gather (the
 // separation with the same subtraction and minimum image; a touching contact's particles are active, so their
-// records hold their radii).
+// records hold their radii). Contacts ct[m .. ahead) follow (the block's next chunks): prefetched.
 template <bool Rot>
 [[gnu::target("avx512f,avx512dq,avx512vl"), gnu::flatten]] void gather_avx512(Columns& col, int m, int mp,
                                                                             const std::uint32_t* ct,
-                                                                            const GatherSource& g) {
+                                                                            const GatherSource& g, int ahead) {
   for (int c = 0; c < mp; c += 8) {
     alignas(32) std::uint32_t p[8], i[8], j[8];
     for (int l = 0; l < 8; ++l) {
@@ -411,6 +423,7 @@ template <bool Rot>
       i[l] = g.first[p[l]];
       j[l] = g.second[p[l]];
     }
+    for (int l = 0; l < 8; ++l) prefetch_contact(g, ct[std::min(c + kGatherAhead + l, ahead - 1)]);
     const lanes8::Lanes a = lanes8::records(g.records, i), b = lanes8::records(g.records, j);
     const lanes8::Lanes d = lanes8::separation(a, b, g.box);
     lanes8::store3(&col[DX][c], &col[DX + 1][c], &col[DX + 2][c], d);
@@ -739,8 +752,9 @@ void DemSystem::sweep(const StateView& s, double h) {
         for (std::uint32_t c0 = 0; c0 < nc; c0 += kChunk) {
           const int m = static_cast<int>(std::min<std::uint32_t>(kChunk, nc - c0));
           const int mp = (m + 7) / 8 * 8;
-          if (lanes == 8) gather_avx512<Rot>(col, m, mp, ct + c0, gather_source);
+          if (lanes == 8) gather_avx512<Rot>(col, m, mp, ct + c0, gather_source, static_cast<int>(nc - c0));
           else for (int c = 0; c < mp; ++c) {
+            prefetch_contact(gather_source, ct[std::min(c0 + c + kGatherAhead, nc - 1)]);
             const std::uint32_t p = ct[c0 + std::min(c, m - 1)];
             const std::uint32_t i = first[p], j = second[p];
             const Vec3 d = periodic ? box_.min_image(x[i] - x[j]) : x[i] - x[j];
