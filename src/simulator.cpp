@@ -55,9 +55,7 @@ void Simulator::set_total_steps() {
   if (n_total_ <= n_) n_total_ = n_ + 1;
 }
 
-double Simulator::time() const {
-  return n_ >= n_total_ ? sys_.scene().simulator.end_time : t0_ + static_cast<double>(n_ - n0_) * dt_;
-}
+double Simulator::time() const { return time_at(n_); }
 
 RunCheckpoint Simulator::checkpoint(std::uint64_t collision_rows) const {
   RunCheckpoint c;
@@ -109,9 +107,17 @@ void Simulator::write_collisions(ResultWriter* writer, bool final) {
   }
 }
 
+double Simulator::time_at(std::uint64_t n) const {
+  return n >= n_total_ ? sys_.scene().simulator.end_time : t0_ + static_cast<double>(n - n0_) * dt_;
+}
+
+double Simulator::step_from(std::uint64_t n) const {
+  const double t_next = (n + 1 >= n_total_) ? sys_.scene().simulator.end_time : static_cast<double>(n + 1) * dt_;
+  return t_next - time_at(n);
+}
+
 std::optional<Instability> Simulator::step() {
-  const double t_next = (n_ + 1 >= n_total_) ? sys_.scene().simulator.end_time : static_cast<double>(n_ + 1) * dt_;
-  const double h = t_next - time();
+  const double h = step_from(n_);
   try {
     integrator_->step(sys_, h);
   } catch (const IntegratorFailure& e) {
@@ -191,6 +197,10 @@ RunSummary Simulator::run(ResultWriter* writer, const RunOptions& opts) {
     while (k_next <= k_last && time() >= static_cast<double>(k_next) * st.saving_step - eps) { ++k_next; any = true; }
     return any;
   };
+  // whether a save will be due after step n (due() without its bookkeeping)
+  auto due_at = [&](std::uint64_t n) {
+    return k_next <= k_last && time_at(n) >= static_cast<double>(k_next) * st.saving_step - eps;
+  };
   RunSummary r;
   r.status = "completed";
   if (due() && !resumed) save();
@@ -198,7 +208,8 @@ RunSummary Simulator::run(ResultWriter* writer, const RunOptions& opts) {
   write_seconds = 0;  // the initial save came before the loop's clock starts: not to be subtracted from it
   const auto start = clock::now();
   const std::uint64_t n_start = n_;  // a continued run's rate counts its own steps
-  auto last_print = start, last_key = start;
+  auto last_print = start, last_key = start, last_poll = start;
+  const bool interactive = opts.pause_toggles || opts.key_pressed || opts.progress;
   bool printed = false;
   int toggles_seen = opts.pause_toggles ? opts.pause_toggles->load() : 0;
   auto toggle_requested = [&](clock::time_point now) {
@@ -227,9 +238,24 @@ RunSummary Simulator::run(ResultWriter* writer, const RunOptions& opts) {
     while (!stopping() && !toggle_requested(clock::now())) std::this_thread::sleep_for(std::chrono::milliseconds(20));
     paused_seconds += std::chrono::duration<double>(clock::now() - p0).count();
   };
+  // A step whose end nothing reads (no save, energy check or collision record is due after it, no stop was asked
+  // for, and the terminal was polled less than 100 ms ago) is promised to the integrator, which may then begin the
+  // next step inside it (Integrator::promise_next): the state is read after the steps that are not promised. A stop
+  // asked for during a promised step is taken after the next one (which is not promised); an instability found by a
+  // promised step's checks is reported from the settled state.
+  bool mid_step = false;
   while (!finished()) {
-    if (stopping()) { r.status = "stopped"; save(); break; }
+    if (!mid_step && stopping()) { r.status = "stopped"; save(); break; }
+    bool promise = n_ + 1 < n_total_ && !recorder_ && !stopping() && (n_ + 1) % 64 != 0 && !due_at(n_ + 1);
+    if (promise && interactive) promise = clock::now() - last_poll < std::chrono::milliseconds(100);
+    integrator_->promise_next(promise ? step_from(n_ + 1) : 0.0);
     std::optional<Instability> bad = step();
+    mid_step = integrator_->in_step();
+    if (mid_step) {
+      if (!bad) continue;
+      integrator_->settle(sys_);
+      mid_step = false;
+    }
     const bool saving = due() || finished();
     if (!bad && (saving || n_ % 64 == 0)) bad = check_energy();
     if (bad) { r.status = "unstable"; r.message = bad->message(); break; }
@@ -238,8 +264,9 @@ RunSummary Simulator::run(ResultWriter* writer, const RunOptions& opts) {
       recorder_->observe(sys_, time());
       write_collisions(writer, false);
     }
-    if (opts.pause_toggles || opts.key_pressed || opts.progress) {
+    if (interactive) {
       const auto now = clock::now();
+      last_poll = now;
       if (toggle_requested(now) && !finished()) pause();
       if (opts.progress && now - last_print > std::chrono::milliseconds(500)) {
         last_print = now;

@@ -21,6 +21,7 @@ add_executable(arkdem_tests
   verification/test_continue.cpp
   verification/test_reorder.cpp
   verification/test_kernel.cpp
+  verification/test_begun_steps.cpp
 )
 target_include_directories(arkdem_tests PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})
 target_compile_definitions(arkdem_tests PRIVATE ARKDEM_SOURCE_DIR="${PROJECT_SOURCE_DIR}")

@@ -49,6 +49,9 @@ class Simulator {
   std::uint64_t total_steps() const { return n_total_; }
   double time() const;  // n dt (exactly end_time after the last step)
   bool finished() const { return n_ >= n_total_; }
+  // The size of the step from n steps done to n + 1 (what step() takes then; the time grid's differences, which may
+  // differ from step_size() in the last bits).
+  double step_from(std::uint64_t n) const;
 
   // One step with the instability checks; returns the verdict if the step made the run unstable.
   std::optional<Instability> step();
@@ -67,6 +70,7 @@ class Simulator {
 
  private:
   void set_total_steps();
+  double time_at(std::uint64_t n) const;    // the time after n steps
   void write_collisions(ResultWriter* writer, bool final);
 
   DemSystem sys_;

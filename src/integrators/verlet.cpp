@@ -38,15 +38,12 @@ double kick_range(DemSystem& sys, double c, double drift, std::size_t k0, std::s
   return r.work;
 }
 
-// The opening half kick and the drift, in fixed chunks (thread-count-independent sums), booking the work of the
-// field and the applied forces over the drift; returns the largest squared displacement since the last neighbour
-// build, measured on the way.
-double drift_kick(DemSystem& sys, double c, double drift) {
+// The opening half kick and the drift in fixed chunks of kSumChunk particles, each chunk's sums (the dissipative
+// forces' work, the largest squared displacement since the last neighbour build, the field's work) into
+// part[3k .. 3k + 2]: their total is then independent of the thread count and of who kicked the chunk.
+void opening_parts(DemSystem& sys, double c, double drift, double* part) {
   const std::size_t n = sys.state().size();
   const std::size_t nc = (n + kSumChunk - 1) / kSumChunk;
-  thread_local std::vector<double> buf;  // the calling thread's; the loop uses a plain pointer
-  buf.assign(3 * nc, 0.0);
-  double* part = buf.data();
   // Each thread kicks the particles it sweeps (DemSystem::thread_blocks): with an even split of its own, up to a
   // fifth of the particles moved between the two cores' caches twice a step in a settling bed (13 % of a 1e4 run on
   // two threads). Which thread kicks a chunk changes no result.
@@ -64,6 +61,12 @@ double drift_kick(DemSystem& sys, double c, double drift) {
       part[3 * k] = kick_range(sys, c, drift, k * kSumChunk, std::min(n, (k + 1) * kSumChunk), &part[3 * k + 1],
                                &part[3 * k + 2]);
   }
+}
+
+// Books the chunks' sums in chunk order: the dissipated energy and, with a drift, the work of the field and of the
+// applied forces over it (at the half-step velocities); returns the largest squared displacement.
+double book_opening(DemSystem& sys, double c, double drift, const double* part) {
+  const std::size_t nc = (sys.state().size() + kSumChunk - 1) / kSumChunk;
   double total = 0, max_d2 = 0, field = 0;
   for (std::size_t k = 0; k < nc; ++k) {
     total += part[3 * k];
@@ -75,14 +78,32 @@ double drift_kick(DemSystem& sys, double c, double drift) {
   return max_d2;
 }
 
+// A half kick (and a drift), booked; returns the largest squared displacement since the last neighbour build.
+double drift_kick(DemSystem& sys, double c, double drift) {
+  const std::size_t nc = (sys.state().size() + kSumChunk - 1) / kSumChunk;
+  thread_local std::vector<double> buf;  // the calling thread's; the loop uses a plain pointer
+  buf.assign(3 * nc, 0.0);
+  opening_parts(sys, c, drift, buf.data());
+  return book_opening(sys, c, drift, buf.data());
+}
+
 // Positions changed: domain, neighbour lists, then forces with the history advanced over dt; slip losses booked.
-// With `closing_kick` > 0 (velocity Verlet without bonds) the closing half kick runs inside the force sweep.
-void new_forces(DemSystem& sys, double dt, double max_d2, double closing_kick) {
+// With `closing_kick` > 0 (velocity Verlet without bonds) the closing half kick runs inside the force sweep, block by
+// block; with `opening` also the next step's opening kick and drift over next_dt, each chunk's sums into
+// opening[3k ..] as opening_parts() forms them (the blocks are whole chunks).
+void new_forces(DemSystem& sys, double dt, double max_d2, double closing_kick, double next_dt = 0,
+                double* opening = nullptr) {
   sys.apply_domain();
   sys.update_neighbors_with(max_d2);
   if (closing_kick > 0) {
-    const double work = sys.compute_forces(dt, [&sys, closing_kick](std::size_t k0, std::size_t k1) {
-      return kick_range(sys, closing_kick, 0.0, k0, k1);
+    const double work = sys.compute_forces(dt, [&sys, closing_kick, next_dt, opening](std::size_t k0, std::size_t k1) {
+      const double closing = kick_range(sys, closing_kick, 0.0, k0, k1);
+      if (opening)
+        for (std::size_t a = k0; a < k1; a += kSumChunk) {
+          double* part = opening + 3 * (a / kSumChunk);
+          part[0] = kick_range(sys, 0.5 * next_dt, next_dt, a, std::min(k1, a + kSumChunk), &part[1], &part[2]);
+        }
+      return closing;
     });
     sys.dissipated() += sys.forces().slip;
     sys.commit_history();
@@ -98,14 +119,40 @@ void new_forces(DemSystem& sys, double dt, double max_d2, double closing_kick) {
 }  // namespace
 
 void VelocityVerlet::step(DemSystem& sys, double dt) {
-  const double max_d2 = drift_kick(sys, 0.5 * dt, dt);
+  const double next = promised_;
+  promised_ = 0;
+  double max_d2;
+  if (begun_ > 0) {  // the opening kick and drift ran in the last step's sweep
+    if (dt != begun_) throw std::logic_error("velocity Verlet: the step begun by the last one was of another size");
+    begun_ = 0;
+    max_d2 = book_opening(sys, 0.5 * dt, dt, opening_.data());
+  } else {
+    max_d2 = drift_kick(sys, 0.5 * dt, dt);
+  }
   ++evaluations_;
-  if (!sys.has_bonds()) {  // the closing kick fused into the sweep
-    new_forces(sys, dt, max_d2, 0.5 * dt);
+  if (!sys.has_bonds()) {  // the closing kick fused into the sweep, and the next opening kick where promised
+    const bool begin = next > 0 && sys.block_size() % kSumChunk == 0;
+    if (begin) opening_.assign(3 * ((sys.state().size() + kSumChunk - 1) / kSumChunk), 0.0);
+    new_forces(sys, dt, max_d2, 0.5 * dt, begin ? next : 0.0, begin ? opening_.data() : nullptr);
+    if (begin) begun_ = next;
     return;
   }
   new_forces(sys, dt, max_d2, 0.0);
   drift_kick(sys, 0.5 * dt, 0.0);
+}
+
+void VelocityVerlet::settle(DemSystem& sys) {
+  if (begun_ <= 0) return;
+  const double dt = begun_;
+  begun_ = 0;  // its sums are not booked: undone, the kick and drift never happened
+  const std::size_t n = sys.state().size();
+  kick_range(sys, 0.0, -dt, 0, n);       // x -= dt v (v + 0 F/m is v)
+  kick_range(sys, -0.5 * dt, 0.0, 0, n);  // v -= (dt/2) F/m
+}
+
+std::vector<double> VelocityVerlet::save_state() const {
+  if (begun_ > 0) throw std::logic_error("velocity Verlet: no checkpoint of a state between two steps");
+  return {double(evaluations_)};
 }
 
 void VelocityVerlet::restore_state(DemSystem&, const std::vector<double>& s) {

@@ -26,6 +26,16 @@ class Integrator {
   // Advances the system from t to t + dt. On return the state, the committed histories and the force output
   // describe t + dt (forces of the final state, as the instability checks and energies need).
   virtual void step(DemSystem& sys, double dt) = 0;
+  // A promise for the next step() only: nothing reads the state between it and the step after it, which advances
+  // by `next_dt` (0: no promise). An integrator may then begin the step after it inside it (velocity Verlet: the
+  // next opening kick and drift in the force sweep, block by block, while each block's data is in cache); the state
+  // between the two is then mid-step (in_step()) and only the force output may be read. The trajectory and the
+  // energies are bitwise those without the promise.
+  virtual void promise_next(double next_dt) { (void)next_dt; }
+  // Whether the state is mid-step (the last step began the next); settle() brings it back to the end of the last
+  // step, to rounding (the report of an instability found by that step's checks).
+  virtual bool in_step() const { return false; }
+  virtual void settle(DemSystem& sys) { (void)sys; }
   virtual std::string name() const = 0;
   // Force (right-hand-side) evaluations actually computed so far, and rejected steps (adaptive ARKODE).
   virtual std::uint64_t force_evaluations() const = 0;
