@@ -567,6 +567,36 @@ template <bool Rot>
 auto pushes_for(int lanes) { return lanes >= 4 && can_dispatch(lanes) ? &push_avx2<Rot> : nullptr; }
 
 inline bool finite3(const Vec3& a) { return std::isfinite(a.x) && std::isfinite(a.y) && std::isfinite(a.z); }
+
+// Whether the first n doubles of each of the arrays a[0 .. na) are all finite, eight at a time in AVX2: u - u is +0
+// for a finite u and NaN otherwise, and a sum of +0s stays +0 while a NaN stays NaN (no fast-math: the subtraction
+// is not folded). A block's check runs this and looks for the offending particle only where it fails: the loop per
+// particle (its own test, the reference) was 7.5 % of the 1e4 lattice's run on one thread.
+[[gnu::target("avx2")]] bool finite_avx2(const double* const* a, int na, std::size_t n) {
+  __m256d acc0 = _mm256_setzero_pd(), acc1 = _mm256_setzero_pd();
+  double tail = 0;
+  for (int k = 0; k < na; ++k) {
+    const double* p = a[k];
+    std::size_t i = 0;
+    for (; i + 8 <= n; i += 8) {
+      const __m256d u = _mm256_loadu_pd(p + i), w = _mm256_loadu_pd(p + i + 4);
+      acc0 = _mm256_add_pd(acc0, _mm256_sub_pd(u, u));
+      acc1 = _mm256_add_pd(acc1, _mm256_sub_pd(w, w));
+    }
+    for (; i < n; ++i) tail += p[i] - p[i];
+  }
+  alignas(32) double lanes[4];
+  _mm256_store_pd(lanes, _mm256_add_pd(acc0, acc1));
+  return ((lanes[0] + lanes[1]) + (lanes[2] + lanes[3])) + tail == 0;
+}
+bool finite_check_vectorised() {
+#if defined(__OPTIMIZE__)
+  static const bool yes = __builtin_cpu_supports("avx2");
+#else
+  static const bool yes = false;
+#endif
+  return yes;
+}
 }  // namespace
 
 // Contiguous block ranges for `nt` threads with about equal work each. A block's cost is its sweep's measured time
@@ -642,18 +672,24 @@ void DemSystem::sweep(const StateView& s, double h) {
     // (4) The finiteness check (state and forces: a huge finite velocity can overflow a position), for the RK path
     // only the dissipation rate of the viscous and rolling forces, then `after`.
     double pw = bw.slip_power;
-    std::int64_t bad = -1;
-    for (std::size_t k = k0; k < k1; ++k) {
-      if (rate) {
+    if (rate)
+      for (std::size_t k = k0; k < k1; ++k) {
         pw -= dot(o.damping_force[k], v[k]);
         if constexpr (Rot) pw -= dot(o.damping_torque[k], w[k]);
       }
-      // 0 * a is 0 for a finite a and NaN otherwise: one test for all components, without a branch per value
-      double z = 0;
-      for (int c = 0; c < 3; ++c) z += 0.0 * x[k][c] + 0.0 * v[k][c] + 0.0 * o.force[k][c];
-      if constexpr (Rot) for (int c = 0; c < 3; ++c) z += 0.0 * w[k][c] + 0.0 * o.torque[k][c];
-      if (!(z == 0) && act[k] && bad < 0) bad = static_cast<std::int64_t>(k);
-    }
+    std::int64_t bad = -1;
+    // the whole block at once where the processor can (finite_avx2; an inactive particle's values count too), the
+    // particles one by one only where that fails or cannot run
+    const double* arrays[5] = {&x[k0].x, &v[k0].x, &o.force[k0].x, nullptr, nullptr};
+    if constexpr (Rot) { arrays[3] = &w[k0].x; arrays[4] = &o.torque[k0].x; }
+    if (!finite_check_vectorised() || !finite_avx2(arrays, Rot ? 5 : 3, 3 * (k1 - k0)))
+      for (std::size_t k = k0; k < k1; ++k) {
+        // 0 * a is 0 for a finite a and NaN otherwise: one test for all components, without a branch per value
+        double z = 0;
+        for (int c = 0; c < 3; ++c) z += 0.0 * x[k][c] + 0.0 * v[k][c] + 0.0 * o.force[k][c];
+        if constexpr (Rot) for (int c = 0; c < 3; ++c) z += 0.0 * w[k][c] + 0.0 * o.torque[k][c];
+        if (!(z == 0) && act[k]) { bad = static_cast<std::int64_t>(k); break; }
+      }
     bw.power = rate ? pw : 0.0;
     bw.nonfinite = bad;
     bw.after = after_ ? (*after_)(k0, k1) : 0.0;

@@ -1,6 +1,8 @@
 // Energy conservation and balance, domain exit, instability detection.
 #include <gtest/gtest.h>
 
+#include <limits>
+
 #include <cmath>
 #include <cstring>
 
@@ -152,6 +154,35 @@ TEST(Instability, NonFiniteValuesAreDetected) {
   ASSERT_TRUE(bad);
   EXPECT_EQ(bad->particle, 1);  // the lowest-numbered particle with a non-finite value
   EXPECT_NE(bad->cause.find("non-finite"), std::string::npos);
+}
+
+// Each checked array on its own, in a system of several sweep blocks (the block check runs eight numbers at a time
+// where it can, then the particles of a failing block one by one): a NaN angular velocity, an infinite velocity
+// and a NaN position of particles without contacts, at places that are not multiples of four, are each found, the
+// lowest-numbered first; an inactive particle's values do not count.
+TEST(Instability, NonFiniteValueOfEachArrayIsFound) {
+  json j{{"materials", {material("m", 2500, 1e7, 0.3)}},
+         {"interactions", {hertz("m", "m", 0.5, 0.3)}},
+         {"generators", {{{"type", "lattice"}, {"packing", "sc"}, {"counts", {15, 15, 14}}, {"spacing", 3e-3},
+                          {"origin", {2e-3, 2e-3, 2e-3}}, {"radius", 1e-3}, {"material", "m"}}}},
+         {"simulator", simulator(0, 1e-3, 1e-3)}};
+  j["simulator"]["simulation_step"] = {{"fraction_of_recommended", 0.2}};
+  Simulator s(make_scene(j));
+  DemSystem& sys = s.system();
+  ASSERT_GE(sys.state().size(), 3 * sys.block_size());
+  ASSERT_FALSE(sys.state().w.empty());
+  auto found = [&sys] { sys.compute_forces(0.0); return sys.forces().nonfinite_particle; };
+  EXPECT_EQ(found(), -1);
+  sys.state().w[2051].y = std::numeric_limits<double>::quiet_NaN();
+  EXPECT_EQ(found(), 2051);
+  sys.state().v[1027].z = std::numeric_limits<double>::infinity();
+  EXPECT_EQ(found(), 1027);
+  sys.state().x[3001].x = std::numeric_limits<double>::quiet_NaN();
+  sys.state().w[2051].y = 0;
+  sys.state().v[1027].z = 0;
+  EXPECT_EQ(found(), 3001);
+  sys.state().active[3001] = 0;
+  EXPECT_EQ(found(), -1);
 }
 
 TEST(Instability, EnergyGrowthOfAnUnstableStepIsDetected) {
