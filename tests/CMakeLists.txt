@@ -29,7 +29,7 @@ target_link_libraries(arkdem_tests PRIVATE arkdem::arkdem GTest::gtest_main hdf5
 # The whole suite runs at 1 and at 2 OpenMP threads.
 foreach(nt 1 2)
   gtest_discover_tests(arkdem_tests TEST_PREFIX "threads${nt}." DISCOVERY_TIMEOUT 60
-                       PROPERTIES TIMEOUT 300 ENVIRONMENT "OMP_NUM_THREADS=${nt}")
+                       PROPERTIES TIMEOUT 300 ENVIRONMENT "OMP_NUM_THREADS=${nt};OMP_WAIT_POLICY=passive")
 endforeach()
 
 add_executable(arkdem_cli_tests cli/test_bad_input.cpp cli/test_run_control.cpp)
