@@ -37,4 +37,25 @@ inline json simulator(double dt, double save, double end, json g = {0, 0, 0}) {
 
 inline Scene make_scene(const json& j) { return parse_scene(j.dump(), "<test scene>"); }
 
+// Two fcc lattices of 2048 particles each (radii 1 mm and 0.8 mm, the lower one pre-compressed by 0.5 %, random
+// velocities from the two seeds), friction and rolling resistance, gravity, a floor and a tilted wall, about `steps`
+// steps of 0.2 T_Rayleigh: a frictional, walled scene of several sweep blocks (the thread and begun-step tests).
+inline json frictional_walled_lattices(int seed1, int seed2, int steps) {
+  json gen1{{"type", "lattice"}, {"packing", "fcc"}, {"counts", {8, 8, 8}}, {"spacing", 1.99e-3},
+            {"origin", {1.1e-3, 1.1e-3, 1.1e-3}}, {"radius", 1e-3}, {"material", "m"},
+            {"random_velocity", {{"amplitude", 0.3}, {"seed", seed1}}}};
+  json gen2 = gen1;
+  gen2["radius"] = 0.8e-3;
+  gen2["origin"] = {1.1e-3, 1.1e-3, 26e-3};
+  gen2["random_velocity"]["seed"] = seed2;
+  json j{{"materials", {material("m", 2500, 1e7, 0.3)}},
+         {"interactions", {hertz("m", "m", 0.5, 0.5, 0.05), hertz("m", "rigid", 0.5, 0.5, 0.05)}},
+         {"generators", {gen1, gen2}},
+         {"walls", {floor_wall(), {{"type", "plane"}, {"point", {0, 0, 0}}, {"normal", {1, 0, 0.2}}}}},
+         {"simulator", simulator(0, 1e-3, 1e-3, {0, 0, -9.81})}};
+  j["simulator"]["simulation_step"] = {{"fraction_of_recommended", 0.2}};
+  j["simulator"]["end_time"] = steps * 0.2 * 8.6543e-5 * 0.8;
+  return j;
+}
+
 }  // namespace arkdem::test

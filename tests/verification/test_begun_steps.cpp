@@ -22,20 +22,7 @@ namespace {
 // by a cross-block queue), friction and rolling resistance, gravity, a floor, a tilted wall, and a simulation domain
 // that some particles leave (the domain's deactivation runs between the begun step's drift and its forces).
 Scene begun_scene() {
-  json gen1{{"type", "lattice"}, {"packing", "fcc"}, {"counts", {8, 8, 8}}, {"spacing", 1.99e-3},
-            {"origin", {1.1e-3, 1.1e-3, 1.1e-3}}, {"radius", 1e-3}, {"material", "m"},
-            {"random_velocity", {{"amplitude", 0.3}, {"seed", 5}}}};
-  json gen2 = gen1;
-  gen2["radius"] = 0.8e-3;
-  gen2["origin"] = {1.1e-3, 1.1e-3, 26e-3};
-  gen2["random_velocity"]["seed"] = 6;
-  json j{{"materials", {material("m", 2500, 1e7, 0.3)}},
-         {"interactions", {hertz("m", "m", 0.5, 0.5, 0.05), hertz("m", "rigid", 0.5, 0.5, 0.05)}},
-         {"generators", {gen1, gen2}},
-         {"walls", {floor_wall(), {{"type", "plane"}, {"point", {0, 0, 0}}, {"normal", {1, 0, 0.2}}}}},
-         {"simulator", simulator(0, 1e-3, 1e-3, {0, 0, -9.81})}};
-  j["simulator"]["simulation_step"] = {{"fraction_of_recommended", 0.2}};
-  j["simulator"]["end_time"] = 250 * 0.2 * 8.6543e-5 * 0.8;  // about 250 steps
+  json j = frictional_walled_lattices(5, 6, 250);
   j["simulator"]["simulation_domain"] = {{"min", {-1, -1, -1}}, {"max", {22.5e-3, 1, 1}}};
   return make_scene(j);
 }

@@ -14,23 +14,10 @@ using namespace arkdem::test;
 
 namespace {
 Scene frictional_walled_scene(long reorder_every) {
-  // 2 x 2048 particles (fcc 8x8x8, pre-compressed by 0.5 %: two blocks of the force sweep, so the parallel sweep and
-  // its cross-block queue run), two radii, friction and rolling resistance, gravity, a floor and a tilted wall.
-  json gen1{{"type", "lattice"}, {"packing", "fcc"}, {"counts", {8, 8, 8}}, {"spacing", 1.99e-3},
-            {"origin", {1.1e-3, 1.1e-3, 1.1e-3}}, {"radius", 1e-3}, {"material", "m"},
-            {"random_velocity", {{"amplitude", 0.3}, {"seed", 3}}}};
-  json gen2 = gen1;
-  gen2["radius"] = 0.8e-3;
-  gen2["origin"] = {1.1e-3, 1.1e-3, 26e-3};
-  gen2["random_velocity"]["seed"] = 4;
-  json j{{"materials", {material("m", 2500, 1e7, 0.3)}},
-         {"interactions", {hertz("m", "m", 0.5, 0.5, 0.05), hertz("m", "rigid", 0.5, 0.5, 0.05)}},
-         {"generators", {gen1, gen2}},
-         {"walls", {floor_wall(), {{"type", "plane"}, {"point", {0, 0, 0}}, {"normal", {1, 0, 0.2}}}}},
-         {"simulator", simulator(0, 1e-3, 1e-3, {0, 0, -9.81})}};
-  j["simulator"]["simulation_step"] = {{"fraction_of_recommended", 0.2}};
+  // 2 x 2048 particles (several blocks of the force sweep, so the parallel sweep and its cross-block queue run;
+  // tests/support/scenes.hpp), about 300 steps
+  json j = frictional_walled_lattices(3, 4, 300);
   j["neighbor"] = {{"reorder_every", reorder_every}};
-  j["simulator"]["end_time"] = 300 * 0.2 * 8.6543e-5 * 0.8;  // about 300 steps
   return make_scene(j);
 }
 
