@@ -50,6 +50,18 @@ for scene in sorted({k[0] for k in runs}, key=lambda s: (s.startswith("dense"), 
         ratios = [one[r] / two[r] for r in one if r in two and two[r] > 0]
         cells.append(f"{code} {median(ratios):.2f} ({min(ratios):.2f}-{max(ratios):.2f})" if ratios else f"{code} -")
     print(f"{scene:>9}   " + "   ".join(cells))
+# The same pairing for the codes: within a repetition the two codes run back to back on the same scene and thread
+# count, so a host that drifts over minutes moves both; the median of the per-repetition ratios is the steadier
+# figure where the drift between repetitions is large (the table's ratio of medians mixes repetitions).
+print("arkdem / LIGGGHTS, median of the per-repetition ratios t(LIGGGHTS) / t(arkdem) (range):")
+for scene in sorted({k[0] for k in runs}, key=lambda s: (s.startswith("dense"), SIZES[s])):
+    cells = []
+    for th in sorted({k[2] for k in reps_of if k[0] == scene}):
+        a, l = reps_of.get((scene, "arkdem", th), {}), reps_of.get((scene, "liggghts", th), {})
+        ratios = [l[r] / a[r] for r in a if r in l and a[r] > 0]
+        cells.append(f"{th} thread(s) {median(ratios):.2f} ({min(ratios):.2f}-{max(ratios):.2f})" if ratios else
+                     f"{th} thread(s) -")
+    print(f"{scene:>9}   " + "   ".join(cells))
 fig, ax = plt.subplots(figsize=(6.5, 4))
 for (code, th, kind), pts in sorted(series.items()):
     ax.plot([p[0] for p in pts], [p[1] for p in pts], ("o-" if code == "arkdem" else "s--") if kind == "dilute" else
