@@ -360,9 +360,18 @@ template <class Law, bool Rot>
 // Whether this build can dispatch to the 4-lane AVX2 or 8-lane AVX-512 kernel on this processor: only where it is
 // wider than the build's own width, and not without optimisation (no inlining at -O0, so `flatten` could not keep
 // the packs inside the target functions).
-bool can_dispatch(int lanes) {
+// Whether AVX2 code may run here (the same -O0 restriction): also the block finiteness check's.
+bool avx2_dispatch() {
 #if defined(__OPTIMIZE__)
   static const bool avx2 = __builtin_cpu_supports("avx2");
+  return avx2;
+#else
+  return false;
+#endif
+}
+bool can_dispatch(int lanes) {
+#if defined(__OPTIMIZE__)
+  const bool avx2 = avx2_dispatch();
   static const bool avx512 = __builtin_cpu_supports("avx512f") && __builtin_cpu_supports("avx512dq") &&
                              __builtin_cpu_supports("avx512vl");
   return lanes > lanes_of<NativePack> && (lanes == 4 ? avx2 : lanes == 8 && avx512);
@@ -589,14 +598,6 @@ inline bool finite3(const Vec3& a) { return std::isfinite(a.x) && std::isfinite(
   _mm256_store_pd(lanes, _mm256_add_pd(acc0, acc1));
   return ((lanes[0] + lanes[1]) + (lanes[2] + lanes[3])) + tail == 0;
 }
-bool finite_check_vectorised() {
-#if defined(__OPTIMIZE__)
-  static const bool yes = __builtin_cpu_supports("avx2");
-#else
-  static const bool yes = false;
-#endif
-  return yes;
-}
 }  // namespace
 
 // Contiguous block ranges for `nt` threads with about equal work each. A block's cost is its sweep's measured time
@@ -682,7 +683,7 @@ void DemSystem::sweep(const StateView& s, double h) {
     // particles one by one only where that fails or cannot run
     const double* arrays[5] = {&x[k0].x, &v[k0].x, &o.force[k0].x, nullptr, nullptr};
     if constexpr (Rot) { arrays[3] = &w[k0].x; arrays[4] = &o.torque[k0].x; }
-    if (!finite_check_vectorised() || !finite_avx2(arrays, Rot ? 5 : 3, 3 * (k1 - k0)))
+    if (!avx2_dispatch() || !finite_avx2(arrays, Rot ? 5 : 3, 3 * (k1 - k0)))
       for (std::size_t k = k0; k < k1; ++k) {
         // 0 * a is 0 for a finite a and NaN otherwise: one test for all components, without a branch per value
         double z = 0;
