@@ -155,6 +155,7 @@ void DemSystem::update_neighbors_with(double max_d2) {
   };
   const auto buffers_before = buffers();
   // Particle pairs: history follows the pair across the rebuild.
+  grid_work_.compact_memory = n >= release_list_min_;  // (no cell-ordered copy of the positions either: see above)
   build_pairs_cell_grid(state_.x, props_.radius, state_.active, skin_, scratch_, box_, &grid_work_);
   // The output's history buffer (rewritten by every evaluation) serves as the new list's committed history.
   if (history_) { transfer_history(pairs_, pair_hist_, scratch_, out_.pair_history); std::swap(pair_hist_, out_.pair_history); }

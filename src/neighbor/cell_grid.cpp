@@ -5,9 +5,49 @@
 #include <limits>
 #include <omp.h>
 
+#include "../simd/lanes8.hpp"
+
 namespace arkdem {
 
 namespace {
+// The partners of particle `self` (at xi, radius ri) among the candidates of its cell ranges, eight of a range at a
+// time: the plain search's tests (j > self, (dx dx + dy dy) + dz dz < ((ri + rj) + skin)^2, the same roundings:
+// no fused multiply-adds) as lane masks, the partners packed into r (room for m + 8 numbers) with a compress.
+[[gnu::target("avx512f,avx512dq,avx512vl")]] std::size_t row_avx512(const PositionRadius* placed,
+                                                                   const std::uint32_t* items,
+                                                                   const std::uint32_t (*range)[2], int nr,
+                                                                   const Vec3& xi, double ri, double skin,
+                                                                   std::uint32_t self, const PeriodicBox& box,
+                                                                   std::uint32_t* r) {
+  const __m256i lane = _mm256_setr_epi32(0, 1, 2, 3, 4, 5, 6, 7);
+  const __m256i me = _mm256_set1_epi32(static_cast<int>(self));
+  const lanes8::Lanes a{_mm512_set1_pd(xi.x), _mm512_set1_pd(xi.y), _mm512_set1_pd(xi.z), _mm512_set1_pd(ri)};
+  const __m512d sk = _mm512_set1_pd(skin);
+  std::size_t m = 0;
+  for (int q = 0; q < nr; ++q) {
+    const std::uint32_t s1 = range[q][1];
+    for (std::uint32_t s = range[q][0]; s < s1; s += 8) {
+      const std::uint32_t count = std::min<std::uint32_t>(8, s1 - s);
+      const __mmask8 valid = static_cast<__mmask8>((1u << count) - 1);
+      // the lanes past the range read its last record again (their result is masked off)
+      alignas(32) std::uint32_t k[8];
+      _mm256_store_si256(reinterpret_cast<__m256i*>(k),
+                         _mm256_min_epu32(_mm256_add_epi32(_mm256_set1_epi32(static_cast<int>(s)), lane),
+                                          _mm256_set1_epi32(static_cast<int>(s1 - 1))));
+      const lanes8::Lanes b = lanes8::records(placed, k);
+      const __m256i j = _mm256_maskz_loadu_epi32(valid, items + s);
+      const lanes8::Lanes d = lanes8::separation(a, b, box);
+      const __m512d d2 = _mm512_add_pd(_mm512_add_pd(_mm512_mul_pd(d.x, d.x), _mm512_mul_pd(d.y, d.y)), _mm512_mul_pd(d.z, d.z));
+      const __m512d cut = _mm512_add_pd(_mm512_add_pd(a.r, b.r), sk);
+      const __mmask8 keep = _mm256_mask_cmpgt_epu32_mask(valid, j, me) &
+                            _mm512_cmp_pd_mask(d2, _mm512_mul_pd(cut, cut), _CMP_LT_OQ);
+      _mm256_storeu_si256(reinterpret_cast<__m256i*>(r + m), _mm256_maskz_compress_epi32(keep, j));
+      m += static_cast<std::size_t>(__builtin_popcount(keep));
+    }
+  }
+  return m;
+}
+
 inline bool within(const Vec3& a, const Vec3& b, double cutoff, const PeriodicBox& box) {
   return norm2(box.min_image(a - b)) < cutoff * cutoff;
 }
@@ -87,6 +127,18 @@ void build_pairs_cell_grid(const std::vector<Vec3>& x, const std::vector<double>
     std::vector<std::uint32_t> fill(start.begin(), start.end() - 1);
     for (std::size_t i = 0; i < n; ++i)
       if (active[i]) items[fill[cell_of[i]]++] = static_cast<std::uint32_t>(i);
+  }
+  const bool vector_rows = !ws.compact_memory && compact_vectorised();
+  if (vector_rows) {
+    ws.placed.resize(n_active);
+    PositionRadius* __restrict pl = ws.placed.data();
+#pragma omp parallel for schedule(static) if (n >= 2048)
+    for (std::size_t s = 0; s < n_active; ++s) {
+      const std::uint32_t j = items[s];
+      pl[s] = {x[j].x, x[j].y, x[j].z, radius[j]};
+    }
+  } else {
+    std::vector<PositionRadius>().swap(ws.placed);
   }
   // Neighbouring cell coordinates along one axis: wrapped on a periodic axis (each cell once even when the axis
   // has fewer than 3 cells), clipped on an open one.
@@ -180,7 +232,7 @@ void build_pairs_cell_grid(const std::vector<Vec3>& x, const std::vector<double>
             room += s1 - s0;
           }
         }
-      if (row.size() < room) row.resize(room + room / 2);
+      if (row.size() < room + 8) row.resize(room + room / 2 + 8);  // (+ 8: the vector search's last store)
       std::uint32_t* r = row.data();
       std::size_t m = 0;
       const Vec3 xi = x[i];
@@ -188,7 +240,8 @@ void build_pairs_cell_grid(const std::vector<Vec3>& x, const std::vector<double>
       const std::uint32_t self = static_cast<std::uint32_t>(i);
       const double* __restrict xp = &x[0].x;
       const double* __restrict rad = radius.data();
-      for (int q = 0; q < nr; ++q) {
+      if (vector_rows) m = row_avx512(ws.placed.data(), items.data(), range, nr, xi, ri, skin, self, box, r);
+      else for (int q = 0; q < nr; ++q) {
         // Each particle of the range is stored and kept if it is a partner (whether one is, is as good as random:
         // a branch on it mispredicted). A range lists its particles by cell and ascending within a cell: in a
         // memory order by cell, which DemSystem keeps, the leading ones up to i (about half of all) are skipped
@@ -220,10 +273,8 @@ void build_pairs_cell_grid(const std::vector<Vec3>& x, const std::vector<double>
         for (; k > 0 && r[k - 1] > v; --k) r[k] = r[k - 1];
         r[k] = v;
       }
-      for (std::size_t q = 0; q < m; ++q) {
-        mine.first.push_back(self);
-        mine.second.push_back(r[q]);
-      }
+      mine.first.insert(mine.first.end(), m, self);
+      mine.second.insert(mine.second.end(), r, r + m);
     }
   }
   std::size_t total = out.size();

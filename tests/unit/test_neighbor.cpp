@@ -30,12 +30,20 @@ TEST(Neighbor, CellGridEqualsBruteForcePolydisperse) {
   for (unsigned seed : {1u, 2u, 3u}) {
     std::vector<Vec3> x; std::vector<double> r; std::vector<std::uint8_t> a;
     random_set(3000, 1e-4, 1e-3, 0.02, seed, x, r, a);  // radius ratio 10
-    PairList fast, slow;
-    build_pairs_cell_grid(x, r, a, 5e-5, fast);
+    PairList slow;
     build_pairs_brute_force(x, r, a, 5e-5, slow);
     ASSERT_GT(slow.size(), 1000u);
-    EXPECT_EQ(fast.first, slow.first);
-    EXPECT_EQ(fast.second, slow.second);
+    // both searches of the rows: through the cell-ordered copy of the positions (eight candidates at a time on an
+    // AVX-512 processor; cell ranges of up to ~20 candidates here) and, with compact_memory, the plain one
+    for (bool compact : {false, true}) {
+      CellGridWork work;
+      work.compact_memory = compact;
+      PairList fast;
+      build_pairs_cell_grid(x, r, a, 5e-5, fast, {}, &work);
+      EXPECT_EQ(fast.first, slow.first) << "compact_memory " << compact;
+      EXPECT_EQ(fast.second, slow.second) << "compact_memory " << compact;
+      EXPECT_EQ(work.placed.empty(), compact || !compact_vectorised());
+    }
   }
 }
 
@@ -79,14 +87,19 @@ TEST(Neighbor, PeriodicCellGridEqualsBruteForce) {
     box.lo = {0, 0, 0};
     box.length = {0.01, 0.01, 0.01};
     for (int k = 0; k < 3; ++k) box.periodic[k] = axes[k];
-    PairList fast, slow;
-    build_pairs_cell_grid(x, r, a, 5e-5, fast, box);
+    PairList slow;
     build_pairs_brute_force(x, r, a, 5e-5, slow, box);
     PairList open_list;
     build_pairs_brute_force(x, r, a, 5e-5, open_list);
     EXPECT_GT(slow.size(), open_list.size());  // pairs across the boundary exist and are found
-    EXPECT_EQ(fast.first, slow.first);
-    EXPECT_EQ(fast.second, slow.second);
+    for (bool compact : {false, true}) {  // both searches of the rows (above)
+      CellGridWork work;
+      work.compact_memory = compact;
+      PairList fast;
+      build_pairs_cell_grid(x, r, a, 5e-5, fast, box, &work);
+      EXPECT_EQ(fast.first, slow.first) << "compact_memory " << compact;
+      EXPECT_EQ(fast.second, slow.second) << "compact_memory " << compact;
+    }
   }
 }
 

@@ -5,6 +5,7 @@
 #include <cstdint>
 #include <vector>
 
+#include "arkdem/neighbor/compact.hpp"
 #include "arkdem/neighbor/periodic.hpp"
 #include "arkdem/scene.hpp"
 #include "arkdem/state.hpp"
@@ -21,6 +22,11 @@ struct PairList {
 // faults after the first build (fresh per-thread buffers cost more than the rows on two threads).
 struct CellGridWork {
   std::vector<std::uint32_t> cell_of, start, items;
+  // The position and radius of items[s] at s, for the vector search of the rows (AVX-512): candidates read in cell
+  // order, eight of a cell range at a time. Not with `compact_memory` (32 bytes a particle while the list is built:
+  // DemSystem's large systems), nor without AVX-512; the plain search then reads them through `items`.
+  std::vector<PositionRadius> placed;
+  bool compact_memory = false;
   std::vector<PairList> parts;  // per thread
   std::size_t last_total = 0;   // pairs found by the previous build: room is reserved for 10 % more
 };
