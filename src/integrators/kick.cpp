@@ -134,6 +134,64 @@ template <bool Rot, bool Drift>
   out.field = hsum(fw) + tail.field + rest.field;
   return out;
 }
+// kick4<Rot, false> over [k0, k1) with c1 and kick4<Rot, true> with c2 and the drift over each chunk, group of four
+// by group of four: per group the first kick's new velocities stay in registers for the second. The groups and
+// their lanes are those of the separate calls (chunks start at k0 + a multiple of 4), and so are the fallbacks: a
+// group with an inactive particle and the range's last k1 - k0 mod 4 particles go through the plain loop, once for
+// each kick.
+template <bool Rot>
+[[gnu::target("avx2")]] KickSums kick4_twice(const KickArrays& a, double c1, double c2, double drift, std::size_t k0,
+                                             std::size_t k1, std::size_t chunk, double* parts) {
+  double* __restrict x = a.x; double* __restrict v = a.v; double* __restrict w = a.w;
+  const double* __restrict f = a.f; const double* __restrict t = a.t;
+  const double* __restrict fd = a.fd; const double* __restrict td = a.td;
+  const Pack4 cv1 = splat<Pack4>(c1), cv2 = splat<Pack4>(c2), dv = splat<Pack4>(drift);
+  const Vec3T<Pack4> g4{splat<Pack4>(a.field.x), splat<Pack4>(a.field.y), splat<Pack4>(a.field.z)};
+  Pack4 work1 = {};
+  KickSums tail1{}, rest1{};
+  std::size_t i = k0;
+  for (std::size_t c0 = k0; c0 < k1; c0 += chunk) {
+    const std::size_t c_end = std::min(k1, c0 + chunk);
+    Pack4 work2 = {}, d2 = {}, fw = {};
+    KickSums tail2{};
+    for (i = c0; i + 4 <= c_end; i += 4) {
+      if (!(a.active[i] & a.active[i + 1] & a.active[i + 2] & a.active[i + 3])) {
+        const KickSums s1 = kick_loop<Rot, false>(a, c1, 0, i, i + 4);
+        tail1.work += s1.work;
+        const KickSums s2 = kick_loop<Rot, true>(a, c2, drift, i, i + 4);
+        tail2.work += s2.work; tail2.max_d2 = std::max(tail2.max_d2, s2.max_d2); tail2.field += s2.field;
+        continue;
+      }
+      const std::size_t q = 3 * i;
+      const Pack4 im = load4(a.inv_mass + i);
+      kick12(v + q, f + q, fd + q, cv1 * im, work1);
+      const Aos nv = kick12(v + q, f + q, fd + q, cv2 * im, work2);
+      if constexpr (Rot) {
+        const Pack4 ii = load4(a.inv_inertia + i);
+        kick12(w + q, t + q, td + q, cv1 * ii, work1);
+        kick12(w + q, t + q, td + q, cv2 * ii, work2);
+      }
+      const Pack4 n0 = nv.r0, n1 = nv.r1, n2 = nv.r2;
+      const Pack4 dx0 = dv * n0, dx1 = dv * n1, dx2 = dv * n2;
+      const Pack4 x0 = load4(x + q) + dx0, x1 = load4(x + q + 4) + dx1, x2 = load4(x + q + 8) + dx2;
+      store4(x + q, x0); store4(x + q + 4, x1); store4(x + q + 8, x2);
+      const Pack4 e0 = x0 - load4f(a.x_build + q), e1 = x1 - load4f(a.x_build + q + 4), e2 = x2 - load4f(a.x_build + q + 8);
+      const Soa s = transpose(e0 * e0, e1 * e1, e2 * e2);
+      const Pack4 r2 = (s.x + s.y) + s.z;
+      d2 = d2 < r2 ? r2 : d2;
+      const Soa d = transpose(dx0, dx1, dx2);
+      fw += field_work(load4(a.mass + i), g4, Vec3T<Pack4>{d.x, d.y, d.z});
+    }
+    // (i < c_end only in the range's last chunk: its last particles, as each kick's own remainder loop)
+    if (i < c_end) rest1 = kick_loop<Rot, false>(a, c1, 0, i, c_end);
+    const KickSums rest2 = kick_loop<Rot, true>(a, c2, drift, i, c_end);
+    double* part = parts + 3 * ((c0 - k0) / chunk);
+    part[0] = hsum(work2) + tail2.work + rest2.work;
+    part[1] = std::max({d2[0], d2[1], d2[2], d2[3], tail2.max_d2, rest2.max_d2});
+    part[2] = hsum(fw) + tail2.field + rest2.field;
+  }
+  return {hsum(work1) + tail1.work + rest1.work, 0, 0};
+}
 #undef ARKDEM_AVX2
 }  // namespace
 
@@ -148,6 +206,21 @@ bool kick_vectorised() {
 
 KickSums kick_reference(const KickArrays& a, double c, double drift, std::size_t k0, std::size_t k1) {
   return dispatch_loop(a, c, drift, k0, k1);
+}
+
+KickSums kick_twice(const KickArrays& a, double c1, double c2, double drift, std::size_t k0, std::size_t k1,
+                    std::size_t chunk, double* parts) {
+  if (!kick_vectorised() || chunk % 4 != 0) {
+    const KickSums first = kick(a, c1, 0, k0, k1);
+    for (std::size_t c0 = k0; c0 < k1; c0 += chunk) {
+      const KickSums s = kick(a, c2, drift, c0, std::min(k1, c0 + chunk));
+      double* part = parts + 3 * ((c0 - k0) / chunk);
+      part[0] = s.work; part[1] = s.max_d2; part[2] = s.field;
+    }
+    return first;
+  }
+  return a.w != nullptr ? kick4_twice<true>(a, c1, c2, drift, k0, k1, chunk, parts)
+                        : kick4_twice<false>(a, c1, c2, drift, k0, k1, chunk, parts);
 }
 
 KickSums kick(const KickArrays& a, double c, double drift, std::size_t k0, std::size_t k1) {

@@ -97,13 +97,10 @@ void new_forces(DemSystem& sys, double dt, double max_d2, double closing_kick, d
   sys.update_neighbors_with(max_d2);
   if (closing_kick > 0) {
     const double work = sys.compute_forces(dt, [&sys, closing_kick, next_dt, opening](std::size_t k0, std::size_t k1) {
-      const double closing = kick_range(sys, closing_kick, 0.0, k0, k1);
-      if (opening)
-        for (std::size_t a = k0; a < k1; a += kSumChunk) {
-          double* part = opening + 3 * (a / kSumChunk);
-          part[0] = kick_range(sys, 0.5 * next_dt, next_dt, a, std::min(k1, a + kSumChunk), &part[1], &part[2]);
-        }
-      return closing;
+      if (!opening) return kick_range(sys, closing_kick, 0.0, k0, k1);
+      // both kicks in one pass: the numbers of the closing kick followed by each chunk's opening kick and drift
+      return kick_twice(kick_arrays(sys), closing_kick, 0.5 * next_dt, next_dt, k0, k1, kSumChunk,
+                        opening + 3 * (k0 / kSumChunk)).work;
     });
     sys.dissipated() += sys.forces().slip;
     sys.commit_history();

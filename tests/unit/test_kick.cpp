@@ -72,6 +72,34 @@ TEST(Kick, FourAtATimeIsThePlainLoop) {
         }
 }
 
+// Both kicks of a promised step in one pass (kick_twice: a closing kick, then each chunk's opening kick and drift)
+// against the separate calls: every x, v, w and every sum bitwise, with inactive particles in groups of four and
+// ranges whose last chunk is partial and does not end on a multiple of four.
+TEST(Kick, TwoKicksInOnePassAreTheSeparateCalls) {
+  const std::size_t n = 203, chunk = 16;
+  const double c1 = 0.5 * 1.7e-5, c2 = 0.5 * 1.3e-5, drift = 1.3e-5;
+  for (bool rot : {false, true})
+    for (std::size_t k0 : {0u, 4u, 32u})
+      for (std::size_t k1 : {n, n - 2, std::size_t{64}}) {
+        Particles a(n, 9), b(n, 9);
+        const KickSums first = kick(a.arrays(rot), c1, 0, k0, k1);
+        std::vector<double> parts_a, parts_b(3 * ((k1 - k0 + chunk - 1) / chunk), -1.0);
+        for (std::size_t c0 = k0; c0 < k1; c0 += chunk) {
+          const KickSums s = kick(a.arrays(rot), c2, drift, c0, std::min(k1, c0 + chunk));
+          parts_a.insert(parts_a.end(), {s.work, s.max_d2, s.field});
+        }
+        const KickSums both = kick_twice(b.arrays(rot), c1, c2, drift, k0, k1, chunk, parts_b.data());
+        const std::string tag = std::string(rot ? "rot" : "no rot") + " [" + std::to_string(k0) + ", " +
+                                std::to_string(k1) + ")";
+        EXPECT_TRUE(same_bits(a.v, b.v)) << tag;
+        EXPECT_TRUE(same_bits(a.w, b.w)) << tag;
+        EXPECT_TRUE(same_bits(a.x, b.x)) << tag;
+        EXPECT_TRUE(same_bits(parts_a, parts_b)) << tag;
+        EXPECT_EQ(std::memcmp(&first.work, &both.work, sizeof(double)), 0) << tag << ": " << first.work << " " << both.work;
+        EXPECT_NE(first.work, 0) << tag;
+      }
+}
+
 // The plain loop itself against the formulas written out for one particle (the reference the fast loop is held to).
 TEST(Kick, PlainLoopDoesWhatItSays) {
   Particles a(5, 7);

@@ -37,4 +37,12 @@ KickSums kick(const KickArrays& a, double c, double drift, std::size_t k0, std::
 // Whether kick() runs the 4-particle loop on this processor.
 bool kick_vectorised();
 
+// Two kicks in one pass over [k0, k1): kick(a, c1, 0, k0, k1) (a step's closing half kick, whose sums it returns),
+// then kick(a, c2, drift, ...) over each chunk of `chunk` particles from k0 (the next step's opening half kick and
+// drift; chunk j's sums into parts[3 j .. 3 j + 2]: work, max_d2, field). The same numbers, bitwise, as those calls
+// one after the other (the particles are independent, and each sum keeps its lanes and order); the arrays are read
+// once instead of twice. `chunk` a multiple of 4.
+KickSums kick_twice(const KickArrays& a, double c1, double c2, double drift, std::size_t k0, std::size_t k1,
+                    std::size_t chunk, double* parts);
+
 }  // namespace arkdem
