@@ -671,20 +671,25 @@ void DemSystem::sweep(const StateView& s, double h) {
       for (std::size_t e = 0, ne = from.queued; e < ne; ++e)
         if (to[e] >= k0 && to[e] < k1) add_push<Rot>(o, to[e], from.push[e]);
     }
-    // (4) The finiteness check (state and forces: a huge finite velocity can overflow a position), for the RK path
-    // only the dissipation rate of the viscous and rolling forces, then `after`.
+    // (4) For the RK path only the dissipation rate of the viscous and rolling forces; `after`; the finiteness
+    // check (state and forces: a huge finite velocity can overflow a position).
     double pw = bw.slip_power;
     if (rate)
       for (std::size_t k = k0; k < k1; ++k) {
         pw -= dot(o.damping_force[k], v[k]);
         if constexpr (Rot) pw -= dot(o.damping_torque[k], w[k]);
       }
+    bw.power = rate ? pw : 0.0;
+    const BlockPassResult pass = after_ ? (*after_)(k0, k1) : BlockPassResult{};
+    bw.after = pass.value;
+    // The check runs after the pass, on what it wrote (a non-finite value in a particle's state or forces gives a
+    // non-finite new state: v + c F/m, w + c M/I, x + h v), and not at all where the pass vouches for its results.
     std::int64_t bad = -1;
     // the whole block at once where the processor can (finite_avx2; an inactive particle's values count too), the
-    // particles one by one only where that fails or cannot run
+    // particles one by one only where that fails or cannot run, or where the pass found a non-finite value
     const double* arrays[5] = {&x[k0].x, &v[k0].x, &o.force[k0].x, nullptr, nullptr};
     if constexpr (Rot) { arrays[3] = &w[k0].x; arrays[4] = &o.torque[k0].x; }
-    if (!avx2_dispatch() || !finite_avx2(arrays, Rot ? 5 : 3, 3 * (k1 - k0)))
+    if (pass.checked ? !pass.finite : !avx2_dispatch() || !finite_avx2(arrays, Rot ? 5 : 3, 3 * (k1 - k0)))
       for (std::size_t k = k0; k < k1; ++k) {
         // 0 * a is 0 for a finite a and NaN otherwise: one test for all components, without a branch per value
         double z = 0;
@@ -692,9 +697,7 @@ void DemSystem::sweep(const StateView& s, double h) {
         if constexpr (Rot) for (int c = 0; c < 3; ++c) z += 0.0 * w[k][c] + 0.0 * o.torque[k][c];
         if (!(z == 0) && act[k]) { bad = static_cast<std::int64_t>(k); break; }
       }
-    bw.power = rate ? pw : 0.0;
     bw.nonfinite = bad;
-    bw.after = after_ ? (*after_)(k0, k1) : 0.0;
   };
   const bool fast_compaction = !reference_kernel_;  // the reference kernel takes the plain compaction loop
   position_radius_.resize(n);

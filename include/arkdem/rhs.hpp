@@ -173,9 +173,12 @@ class DemSystem {
   void compute_forces(const StateView& s, double h);
   // Forces of the current state, then `after(k0, k1)` on each block of block_size() particles as soon as its forces are
   // final, inside the same parallel pass (velocity Verlet's closing half kick streams the block while it is in
-  // cache); returns the sum of after's results, block by block in order. Not with bonds (their forces come after
+  // cache); returns the sum of after's values, block by block in order. Not with bonds (their forces come after
   // the sweep).
-  using BlockPass = std::function<double(std::size_t, std::size_t)>;
+  // A pass may vouch for the finiteness of every active particle's state after it (`checked`: then the sweep's
+  // own check of the block is skipped where `finite`, and finds the particle where not).
+  struct BlockPassResult { double value = 0; bool checked = false, finite = true; };
+  using BlockPass = std::function<BlockPassResult(std::size_t, std::size_t)>;
   double compute_forces(double h, const BlockPass& after);
   StateView view() const;
   // Committed tangential histories (aligned with pairs() and wall_pairs()).

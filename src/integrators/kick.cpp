@@ -51,6 +51,16 @@ KickSums kick_loop(const KickArrays& a, double c, double drift, std::size_t k0, 
   return {work, d2, fw};
 }
 
+// Whether the active particles of [k0, k1) have a finite x and w (0 * a is 0 for a finite a, NaN otherwise).
+bool finite_xw(const KickArrays& a, std::size_t k0, std::size_t k1) {
+  for (std::size_t i = k0; i < k1; ++i) {
+    double z = 0;
+    for (int k = 0; k < 3; ++k) z += 0.0 * a.x[3 * i + k] + (a.w ? 0.0 * a.w[3 * i + k] : 0.0);
+    if (!(z == 0) && a.active[i]) return false;
+  }
+  return true;
+}
+
 KickSums dispatch_loop(const KickArrays& a, double c, double drift, std::size_t k0, std::size_t k1) {
   const bool rot = a.w != nullptr;
   if (drift != 0) return rot ? kick_loop<true, true>(a, c, drift, k0, k1) : kick_loop<false, true>(a, c, drift, k0, k1);
@@ -148,6 +158,8 @@ template <bool Rot>
   const Pack4 cv1 = splat<Pack4>(c1), cv2 = splat<Pack4>(c2), dv = splat<Pack4>(drift);
   const Vec3T<Pack4> g4{splat<Pack4>(a.field.x), splat<Pack4>(a.field.y), splat<Pack4>(a.field.z)};
   Pack4 work1 = {};
+  Pack4 bad = {};  // u - u of the new x and w: 0 while they are finite, NaN from the first that is not
+  bool finite = true;  // the same for the particles through the plain loop
   KickSums tail1{}, rest1{};
   std::size_t i = k0;
   for (std::size_t c0 = k0; c0 < k1; c0 += chunk) {
@@ -160,6 +172,7 @@ template <bool Rot>
         tail1.work += s1.work;
         const KickSums s2 = kick_loop<Rot, true>(a, c2, drift, i, i + 4);
         tail2.work += s2.work; tail2.max_d2 = std::max(tail2.max_d2, s2.max_d2); tail2.field += s2.field;
+        finite = finite && finite_xw(a, i, i + 4);
         continue;
       }
       const std::size_t q = 3 * i;
@@ -169,12 +182,14 @@ template <bool Rot>
       if constexpr (Rot) {
         const Pack4 ii = load4(a.inv_inertia + i);
         kick12(w + q, t + q, td + q, cv1 * ii, work1);
-        kick12(w + q, t + q, td + q, cv2 * ii, work2);
+        const Aos nw = kick12(w + q, t + q, td + q, cv2 * ii, work2);
+        bad += (nw.r0 - nw.r0) + (nw.r1 - nw.r1) + (nw.r2 - nw.r2);
       }
       const Pack4 n0 = nv.r0, n1 = nv.r1, n2 = nv.r2;
       const Pack4 dx0 = dv * n0, dx1 = dv * n1, dx2 = dv * n2;
       const Pack4 x0 = load4(x + q) + dx0, x1 = load4(x + q + 4) + dx1, x2 = load4(x + q + 8) + dx2;
       store4(x + q, x0); store4(x + q + 4, x1); store4(x + q + 8, x2);
+      bad += (x0 - x0) + (x1 - x1) + (x2 - x2);
       const Pack4 e0 = x0 - load4f(a.x_build + q), e1 = x1 - load4f(a.x_build + q + 4), e2 = x2 - load4f(a.x_build + q + 8);
       const Soa s = transpose(e0 * e0, e1 * e1, e2 * e2);
       const Pack4 r2 = (s.x + s.y) + s.z;
@@ -185,12 +200,15 @@ template <bool Rot>
     // (i < c_end only in the range's last chunk: its last particles, as each kick's own remainder loop)
     if (i < c_end) rest1 = kick_loop<Rot, false>(a, c1, 0, i, c_end);
     const KickSums rest2 = kick_loop<Rot, true>(a, c2, drift, i, c_end);
+    finite = finite && finite_xw(a, i, c_end);
     double* part = parts + 3 * ((c0 - k0) / chunk);
     part[0] = hsum(work2) + tail2.work + rest2.work;
     part[1] = std::max({d2[0], d2[1], d2[2], d2[3], tail2.max_d2, rest2.max_d2});
     part[2] = hsum(fw) + tail2.field + rest2.field;
   }
-  return {hsum(work1) + tail1.work + rest1.work, 0, 0};
+  KickSums out{hsum(work1) + tail1.work + rest1.work, 0, 0};
+  out.finite = finite && bad[0] == 0 && bad[1] == 0 && bad[2] == 0 && bad[3] == 0;
+  return out;
 }
 #undef ARKDEM_AVX2
 }  // namespace
@@ -217,7 +235,9 @@ KickSums kick_twice(const KickArrays& a, double c1, double c2, double drift, std
       double* part = parts + 3 * ((c0 - k0) / chunk);
       part[0] = s.work; part[1] = s.max_d2; part[2] = s.field;
     }
-    return first;
+    KickSums out = first;
+    out.finite = finite_xw(a, k0, k1);
+    return out;
   }
   return a.w != nullptr ? kick4_twice<true>(a, c1, c2, drift, k0, k1, chunk, parts)
                         : kick4_twice<false>(a, c1, c2, drift, k0, k1, chunk, parts);

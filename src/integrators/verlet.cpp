@@ -97,10 +97,12 @@ void new_forces(DemSystem& sys, double dt, double max_d2, double closing_kick, d
   sys.update_neighbors_with(max_d2);
   if (closing_kick > 0) {
     const double work = sys.compute_forces(dt, [&sys, closing_kick, next_dt, opening](std::size_t k0, std::size_t k1) {
-      if (!opening) return kick_range(sys, closing_kick, 0.0, k0, k1);
-      // both kicks in one pass: the numbers of the closing kick followed by each chunk's opening kick and drift
-      return kick_twice(kick_arrays(sys), closing_kick, 0.5 * next_dt, next_dt, k0, k1, kSumChunk,
-                        opening + 3 * (k0 / kSumChunk)).work;
+      if (!opening) return DemSystem::BlockPassResult{kick_range(sys, closing_kick, 0.0, k0, k1)};
+      // both kicks in one pass: the numbers of the closing kick followed by each chunk's opening kick and drift; it
+      // vouches for the finiteness of the new x and w (the sweep's check is then skipped)
+      const KickSums r = kick_twice(kick_arrays(sys), closing_kick, 0.5 * next_dt, next_dt, k0, k1, kSumChunk,
+                                    opening + 3 * (k0 / kSumChunk));
+      return DemSystem::BlockPassResult{r.work, true, r.finite};
     });
     sys.dissipated() += sys.forces().slip;
     sys.commit_history();

@@ -6,6 +6,7 @@
 
 #include <cmath>
 #include <cstring>
+#include <limits>
 #include <random>
 #include <vector>
 
@@ -98,6 +99,38 @@ TEST(Kick, TwoKicksInOnePassAreTheSeparateCalls) {
         EXPECT_EQ(std::memcmp(&first.work, &both.work, sizeof(double)), 0) << tag << ": " << first.work << " " << both.work;
         EXPECT_NE(first.work, 0) << tag;
       }
+}
+
+// kick_twice vouches for the finiteness of the new x and w (the force sweep then skips its own check): a NaN or an
+// infinity in any array it reads, for an active particle in a group of four, in a group with an inactive particle
+// or in the range's tail, makes `finite` false; one in an inactive particle does not.
+TEST(Kick, TwoKicksInOnePassFindNonFiniteValues) {
+  const std::size_t n = 203, chunk = 16;
+  const double c1 = 0.5 * 1.7e-5, c2 = 0.5 * 1.3e-5, drift = 1.3e-5;
+  const double nan = std::numeric_limits<double>::quiet_NaN(), inf = std::numeric_limits<double>::infinity();
+  auto finite_after = [&](bool rot, auto&& spoil) {
+    Particles a(n, 9);
+    spoil(a);
+    std::vector<double> parts(3 * ((n + chunk - 1) / chunk));
+    return kick_twice(a.arrays(rot), c1, c2, drift, 0, n, chunk, parts.data()).finite;
+  };
+  for (bool rot : {false, true}) {
+    EXPECT_TRUE(finite_after(rot, [](Particles&) {}));
+    // particles 40 and 43: the first and last of a group of four active ones (their components in the first and the
+    // last of its three registers); 2: its group holds inactive 3; 201: the tail (203 = 50 * 4 + 3)
+    for (std::size_t i : {std::size_t{40}, std::size_t{43}, std::size_t{2}, std::size_t{201}}) {
+      const std::string tag = std::string(rot ? "rot" : "no rot") + ", particle " + std::to_string(i);
+      EXPECT_FALSE(finite_after(rot, [i, nan](Particles& a) { a.x[3 * i + 1] = nan; })) << tag;
+      EXPECT_FALSE(finite_after(rot, [i, inf](Particles& a) { a.v[3 * i + 2] = inf; })) << tag;
+      EXPECT_FALSE(finite_after(rot, [i, nan](Particles& a) { a.f[3 * i] = nan; })) << tag;
+      if (rot) {
+        EXPECT_FALSE(finite_after(rot, [i, nan](Particles& a) { a.w[3 * i] = nan; })) << tag;
+        EXPECT_FALSE(finite_after(rot, [i, inf](Particles& a) { a.t[3 * i + 1] = -inf; })) << tag;
+      }
+    }
+    EXPECT_FALSE(finite_after(rot, [inf](Particles& a) { a.f[3 * 18] = inf; a.inv_mass[18] = 0; }));  // 0 inf: NaN
+    EXPECT_TRUE(finite_after(rot, [nan](Particles& a) { a.v[3 * 3] = nan; a.x[3 * 10] = nan; }));  // 3, 10: inactive
+  }
 }
 
 // The plain loop itself against the formulas written out for one particle (the reference the fast loop is held to).

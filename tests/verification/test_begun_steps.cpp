@@ -7,7 +7,9 @@
 #include <cmath>
 #include <cstring>
 #include <filesystem>
+#include <limits>
 #include <map>
+#include <optional>
 #include <stdexcept>
 
 #include "arkdem/simulator.hpp"
@@ -141,4 +143,27 @@ TEST(BegunSteps, SettleUndoesTheBegunStep) {
   other.integrator().promise_next(0.5 * other.step_size());
   ASSERT_FALSE(other.step());
   EXPECT_THROW(other.step(), std::logic_error);
+}
+
+// In a promised step the kicks vouch for the finiteness of the new state and the sweep skips its own check: a NaN
+// put into a position, a velocity or an angular velocity between two promised steps is still found by the next.
+TEST(BegunSteps, NonFiniteValueFoundByAPromisedStep) {
+  const double nan = std::numeric_limits<double>::quiet_NaN();
+  for (int array = 0; array < 3; ++array) {
+    Simulator s(begun_scene());
+    auto promised_step = [&s] {
+      s.integrator().promise_next(s.step_from(s.steps_done() + 1));
+      return s.step();
+    };
+    for (int k = 0; k < 5; ++k) ASSERT_FALSE(promised_step());
+    ASSERT_TRUE(s.integrator().in_step());
+    State& st = s.system().state();
+    const std::size_t i = 2500;  // in the third of four sweep blocks
+    ASSERT_TRUE(st.active[i]);
+    (array == 0 ? st.x : array == 1 ? st.v : st.w)[i].y = nan;
+    const std::optional<Instability> bad = promised_step();
+    ASSERT_TRUE(bad) << "array " << array;
+    EXPECT_NE(bad->cause.find("non-finite"), std::string::npos) << bad->cause;
+    EXPECT_GE(bad->particle, 0);
+  }
 }

@@ -28,6 +28,9 @@ struct KickSums {
   double work = 0;
   double max_d2 = 0;  // with a drift: the largest squared displacement since the last neighbour build
   double field = 0;   // with a drift: the work of the external field over it
+  // kick_twice only: whether every active particle's new x and w are finite (a non-finite x, v, w, force or torque
+  // before it gives a non-finite new x or w)
+  bool finite = true;
 };
 
 // The active particles of [k0, k1); drift = 0: the kick alone.
@@ -41,7 +44,7 @@ bool kick_vectorised();
 // then kick(a, c2, drift, ...) over each chunk of `chunk` particles from k0 (the next step's opening half kick and
 // drift; chunk j's sums into parts[3 j .. 3 j + 2]: work, max_d2, field). The same numbers, bitwise, as those calls
 // one after the other (the particles are independent, and each sum keeps its lanes and order); the arrays are read
-// once instead of twice. `chunk` a multiple of 4.
+// once instead of twice. `chunk` a multiple of 4. Its `finite` covers the whole range.
 KickSums kick_twice(const KickArrays& a, double c1, double c2, double drift, std::size_t k0, std::size_t k1,
                     std::size_t chunk, double* parts);
 
