@@ -175,9 +175,10 @@ void DemSystem::update_neighbors_with(double max_d2) {
   after_build();
   // Lists that grew were reallocated; the blocks they left are free but stay resident inside the heap (glibc gives
   // back only its top), so each growth raised the peak memory by a list: the free pages go back to the system. Only
-  // then: a trim at every rebuild cost up to 20 % of the 1e4 lattice run (the pages it gives back are faulted in
-  // again).
-  if (buffers() != buffers_before) malloc_trim(0);
+  // then, and only for a large system (release_list_min_, with the other memory measures above): a trim at every
+  // rebuild cost up to 20 % of the 1e4 lattice run, and even at reallocations only it cost 5 % on two threads (its
+  // own time, and the pages it gives back are faulted in again; the heap reuses them anyway).
+  if (n >= release_list_min_ && buffers() != buffers_before) malloc_trim(0);
 }
 
 void DemSystem::after_build() {
