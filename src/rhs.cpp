@@ -318,6 +318,62 @@ enum Result { F = 0, TI = 3, TJ = 6, HI = 9, FN = 12, EN, FD, TDI = 17, TDJ = 20
 using Columns = double[NCOL][kChunk];
 using Results = double[NRES][kChunk];
 
+// A block's contact totals, the same in every path (the reference loop, kernels of 2, 4 and 8 lanes): contact c of
+// the block (in compaction order) goes to lane c mod 8 of each sum, and the lanes are added up in one fixed order at
+// the end; the largest overlap / smaller radius is kept per lane with its first contact, and the block's is the
+// largest of the lanes, the first contact on a tie: that of the plain running maximum.
+struct ContactTotals {
+  alignas(64) double elastic[8] = {}, slip[8] = {}, slip_power[8] = {}, ratio[8] = {};
+  alignas(32) std::uint32_t at[8] = {};  // the contact of ratio[l]
+  std::size_t shortened = 0;
+  void add(std::uint32_t c, double energy, double slip_loss, double slip_pw, bool short_, double overlap, double r_i,
+           double r_j) {
+    const std::uint32_t l = c & 7;
+    elastic[l] += energy; slip[l] += slip_loss; slip_power[l] += slip_pw;
+    shortened += short_;
+    const double ratio_c = overlap / std::min(r_i, r_j);
+    if (ratio_c > ratio[l]) { ratio[l] = ratio_c; at[l] = c; }
+  }
+  static double sum(const double (&a)[8]) { return ((a[0] + a[1]) + (a[2] + a[3])) + ((a[4] + a[5]) + (a[6] + a[7])); }
+  // the largest ratio and its contact (-1 and 0 without contacts)
+  std::pair<double, std::int64_t> largest() const {
+    double best = 0;
+    std::int64_t c = -1;
+    for (int l = 0; l < 8; ++l)
+      if (ratio[l] > best || (ratio[l] == best && ratio[l] > 0 && at[l] < c)) { best = ratio[l]; c = at[l]; }
+    return {best, c};
+  }
+};
+
+// add() for contacts c0 .. c0 + m - 1 (c0 a multiple of 8) from a chunk's result and gather columns, eight at a time.
+[[gnu::target("avx512f,avx512dq,avx512vl")]] void add_totals8(ContactTotals& t, std::uint32_t c0, int m,
+                                                            const Results& res, const Columns& col) {
+  __m512d e = _mm512_load_pd(t.elastic), sl = _mm512_load_pd(t.slip), sp = _mm512_load_pd(t.slip_power);
+  __m512d best = _mm512_load_pd(t.ratio);
+  __m256i at = _mm256_load_si256(reinterpret_cast<const __m256i*>(t.at));
+  const __m256i lane = _mm256_setr_epi32(0, 1, 2, 3, 4, 5, 6, 7);
+  std::size_t shortened = 0;
+  for (int g = 0; g < m; g += 8) {
+    const __mmask8 in = m - g >= 8 ? 0xFF : static_cast<__mmask8>((1u << (m - g)) - 1);
+    e = _mm512_mask_add_pd(e, in, e, _mm512_load_pd(&res[EN][g]));
+    sl = _mm512_mask_add_pd(sl, in, sl, _mm512_load_pd(&res[SL][g]));
+    sp = _mm512_mask_add_pd(sp, in, sp, _mm512_load_pd(&res[SP][g]));
+    shortened += static_cast<std::size_t>(
+        __builtin_popcount(_mm512_mask_cmp_pd_mask(in, _mm512_load_pd(&res[SH][g]), _mm512_setzero_pd(), _CMP_NEQ_UQ)));
+    // std::min(r_i, r_j): r_j < r_i ? r_j : r_i
+    const __m512d ri = _mm512_load_pd(&col[RI][g]), rj = _mm512_load_pd(&col[RJ][g]);
+    const __m512d rmin = _mm512_mask_blend_pd(_mm512_cmp_pd_mask(rj, ri, _CMP_LT_OQ), ri, rj);
+    const __m512d ratio = _mm512_div_pd(_mm512_load_pd(&res[OV][g]), rmin);
+    const __mmask8 up = _mm512_mask_cmp_pd_mask(in, ratio, best, _CMP_GT_OQ);
+    best = _mm512_mask_mov_pd(best, up, ratio);
+    at = _mm256_mask_mov_epi32(at, up, _mm256_add_epi32(_mm256_set1_epi32(static_cast<int>(c0 + g)), lane));
+  }
+  _mm512_store_pd(t.elastic, e); _mm512_store_pd(t.slip, sl); _mm512_store_pd(t.slip_power, sp);
+  _mm512_store_pd(t.ratio, best);
+  _mm256_store_si256(reinterpret_cast<__m256i*>(t.at), at);
+  t.shortened += shortened;
+}
+
 template <class Law, bool Rot, PackType P>
 ARKDEM_INLINE void evaluate_columns(const PairParams& pp, const Columns& col, Results& res, int count,
                                   double h) {
@@ -742,11 +798,9 @@ void DemSystem::sweep(const StateView& s, double h) {
       auto queue_room = [&bw, &queued](std::size_t more) {
         if (bw.push.size() < queued + more) { bw.push.resize(2 * (queued + more)); bw.push_to.resize(2 * (queued + more)); }
       };
-      // The block's totals in locals while its contacts are added up (kept in registers: through `bw` every store
-      // to a force array could have changed them, so they went to memory at every contact), stored at the end.
-      double elastic = 0, slip = 0, slip_power = 0, overlap_ratio = 0;
-      std::int64_t overlap_particle = -1;
-      std::size_t shortened = 0, touching = 0;
+      // The block's contact totals (ContactTotals: its lanes), then its walls' in wall order.
+      ContactTotals totals;
+      std::size_t touching = 0;
       // The block's particles' sums (stored into the force arrays when the block's contacts are done): the field's
       // and the applied loads first.
       for (std::size_t k = k0; k < k1; ++k) sums[k - k0] = {act[k] ? mass[k] * gravity : Vec3{}, {}, {}, {}};
@@ -760,22 +814,11 @@ void DemSystem::sweep(const StateView& s, double h) {
       const std::uint32_t nc =
           fast_compaction ? compact(compact_in, p0, p1, compact_out) : compact_reference(compact_in, p0, p1, compact_out);
       const std::uint32_t* ct = contacts.data();
-      // (2) The contacts. What one contact adds to the block's totals and its per-contact outputs, in contact order
-      // (its new history and pushes on the particles: below):
-      auto account = [&](std::uint32_t p, std::uint32_t i, std::uint32_t j, double f_normal, const Vec3& force,
-                         double energy, double slip_loss, double slip_pw, bool short_, const Vec3& n, double overlap,
-                         const Vec3& v_t, double r_i, double r_j) {  // r_i, r_j: the radii
+      // (2) The contacts. One contact's per-contact outputs where asked for (its totals: `totals`; its new history
+      // and pushes on the particles: below):
+      auto outputs = [&](std::uint32_t p, double f_normal, const Vec3& force, const Vec3& n, const Vec3& v_t) {
         if (hist_rate) o.pair_rate[p] = v_t;
         if (want_forces) { o.pair_fn[p] = f_normal; o.pair_ft[p] = std::sqrt(norm2(force - f_normal * n)); }
-        shortened += short_;
-        elastic += energy; slip += slip_loss; slip_power += slip_pw;
-        // the largest overlap / smaller radius; its division only where the ratio may be the block's largest so far
-        // (a bound with room for the product's rounding: the test itself is the ratio's)
-        const double rmin = std::min(r_i, r_j);
-        if (overlap > overlap_ratio * rmin * (1 - 1e-12)) {
-          const double ratio = overlap / rmin;
-          if (ratio > overlap_ratio) { overlap_ratio = ratio; overlap_particle = r_i <= r_j ? i : j; }
-        }
       };
       const PairParams& pp0 = table_.params[fixed_pair < 0 ? 0 : fixed_pair];
       bool vectorised = false;
@@ -807,12 +850,14 @@ void DemSystem::sweep(const StateView& s, double h) {
             if constexpr (Rot) for (int k = 0; k < 3; ++k) { col[WI + k][c] = w[i][k]; col[WJ + k][c] = w[j][k]; }
           }
           columns(pp0, col, res, mp, h);
-          for (int c = 0; c < m; ++c) {
-            auto R3 = [&res, c](int k) { return Vec3{res[k][c], res[k + 1][c], res[k + 2][c]}; };
-            const std::uint32_t p = ct[c0 + c];
-            account(p, first[p], second[p], res[FN][c], R3(F), res[EN][c], res[SL][c], res[SP][c], res[SH][c] != 0,
-                    R3(NN), res[OV][c], R3(VT), col[RI][c], col[RJ][c]);
-          }
+          if (lanes == 8) add_totals8(totals, c0, m, res, col);
+          else for (int c = 0; c < m; ++c)
+            totals.add(c0 + c, res[EN][c], res[SL][c], res[SP][c], res[SH][c] != 0, res[OV][c], col[RI][c], col[RJ][c]);
+          if (hist_rate || want_forces)
+            for (int c = 0; c < m; ++c) {
+              auto R3 = [&res, c](int k) { return Vec3{res[k][c], res[k + 1][c], res[k + 2][c]}; };
+              outputs(ct[c0 + c], res[FN][c], R3(F), R3(NN), R3(VT));
+            }
           // Their new histories and pushes, in contact order (the same sums either way: push_avx2's comment).
           queue_room(static_cast<std::size_t>(m));
           const PushTargets targets{ct + c0, first, second, sums, static_cast<std::uint32_t>(k0), static_cast<std::uint32_t>(k1),
@@ -830,8 +875,8 @@ void DemSystem::sweep(const StateView& s, double h) {
           const PairParams& pp = fixed_pair >= 0 ? pp0 : table_.params[table_.lookup(mat[i], mat[j])];
           const ContactResult r = evaluate_contact<Law, Rot>(pp, g, s.pair_hist[p], h);
           o.pair_history[p] = r.history;
-          account(p, i, j, r.f_normal, r.force, r.energy, r.slip_loss, r.slip_power, r.shortened, g.n, g.overlap, g.v_t,
-                  rad[i], rad[j]);
+          totals.add(c, r.energy, r.slip_loss, r.slip_power, r.shortened, g.overlap, rad[i], rad[j]);
+          outputs(p, r.f_normal, r.force, g.n, g.v_t);
           // Particle i is this block's; j gets the reaction, directly or through the queue.
           add_to<Rot>(sums[i - k0], push_on_i(r));
           if (j < k1) add_to<Rot>(sums[j - k0], push_on_j(r));
@@ -840,6 +885,16 @@ void DemSystem::sweep(const StateView& s, double h) {
       }
       bw.touching_pairs = nc;
       touching = nc;
+      double elastic = ContactTotals::sum(totals.elastic), slip = ContactTotals::sum(totals.slip);
+      double slip_power = ContactTotals::sum(totals.slip_power);
+      std::size_t shortened = totals.shortened;
+      const auto [overlap_ratio_c, overlap_contact] = totals.largest();
+      double overlap_ratio = overlap_ratio_c;
+      std::int64_t overlap_particle = -1;
+      if (overlap_contact >= 0) {
+        const std::uint32_t p = ct[overlap_contact], i = first[p], j = second[p];
+        overlap_particle = rad[i] <= rad[j] ? i : j;
+      }
       for (std::uint32_t q = wall_offsets_[k0]; q < wall_offsets_[k1]; ++q) {
         const std::uint32_t i = wall_pairs_.first[q];
         const PlaneWall& wall = scene_.walls[wall_pairs_.second[q]];
