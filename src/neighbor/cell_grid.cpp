@@ -273,8 +273,11 @@ void build_pairs_cell_grid(const std::vector<Vec3>& x, const std::vector<double>
         for (; k > 0 && r[k - 1] > v; --k) r[k] = r[k - 1];
         r[k] = v;
       }
-      mine.first.insert(mine.first.end(), m, self);
-      mine.second.insert(mine.second.end(), r, r + m);
+      // (one pair at a time: inserting the row at once grew the lists differently, 8 MB more at the peak of 1e6)
+      for (std::size_t q = 0; q < m; ++q) {
+        mine.first.push_back(self);
+        mine.second.push_back(r[q]);
+      }
     }
   }
   std::size_t total = out.size();
