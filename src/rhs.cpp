@@ -335,7 +335,7 @@ struct ContactTotals {
     if (ratio_c > ratio[l]) { ratio[l] = ratio_c; at[l] = c; }
   }
   static double sum(const double (&a)[8]) { return ((a[0] + a[1]) + (a[2] + a[3])) + ((a[4] + a[5]) + (a[6] + a[7])); }
-  // the largest ratio and its contact (-1 and 0 without contacts)
+  // the largest ratio and its contact (0 and -1 without contacts)
   std::pair<double, std::int64_t> largest() const {
     double best = 0;
     std::int64_t c = -1;
@@ -696,7 +696,7 @@ const std::vector<std::size_t>& DemSystem::thread_blocks(int nt) {
 // (those whose first particle it owns) to the ones that touch, (2) evaluates those contacts (in packs through the
 // vector kernel, or one by one) and its particles' walls, adding to its own particles directly and queueing pushes
 // to particles of later blocks; once every block reaching it is done, (3) the pushes queued for it are applied in
-// block order and (4) its per-block totals, finiteness check and `after` pass run. Blocks are fixed (not per
+// block order and (4) its per-block totals, `after` pass and finiteness check run. Blocks are fixed (not per
 // thread) and every particle's sum is formed in the same order for any number of threads, so trajectories are
 // bitwise identical at 1 and 2 threads.
 template <class Law, bool Rot>
