@@ -4,6 +4,7 @@
 
 #include <algorithm>
 #include <array>
+#include <atomic>
 #include <bit>
 #include <cmath>
 #include <cstring>
@@ -219,14 +220,18 @@ void DemSystem::after_build() {
   // The earliest block reaching each block: block by block through its rows (the block size is a power of two:
   // a shift, not a division per pair; the divisions were most of this function's time).
   const int shift = std::countr_zero(block_);
-  for (std::size_t b = 0; b < nb; ++b) blocks_[b].first_source = b;
+  for (std::size_t b = 0; b < nb; ++b) blocks_[b].first_source = blocks_[b].last_target = b;
   const std::uint32_t* second = pairs_.second.data();
   for (std::size_t bi = 0; bi < nb; ++bi) {
     const std::size_t k0 = bi * block_, k1 = std::min(n, k0 + block_);
+    std::size_t last = bi;
     for (std::uint32_t p = first_offsets_[k0], p1 = first_offsets_[k1]; p < p1; ++p) {
-      std::size_t& src = blocks_[second[p] >> shift].first_source;
+      const std::size_t to = second[p] >> shift;
+      std::size_t& src = blocks_[to].first_source;
       src = std::min(src, bi);
+      last = std::max(last, to);
     }
+    blocks_[bi].last_target = last;
   }
 }
 
@@ -669,6 +674,11 @@ const std::vector<std::size_t>& DemSystem::thread_blocks(int nt) {
   const std::size_t n = state_.size();
   const std::size_t nb = (n + block_ - 1) / block_;
   const std::size_t threads = static_cast<std::size_t>(std::max(1, nt));
+  if (split_override_.size() == threads + 1 && split_override_.front() == 0 && split_override_.back() == nb &&
+      std::is_sorted(split_override_.begin(), split_override_.end())) {
+    thread_split_ = split_override_;
+    return thread_split_;
+  }
   thread_split_.assign(threads + 1, nb);
   thread_split_[0] = 0;
   double total = 0;
@@ -690,6 +700,13 @@ const std::vector<std::size_t>& DemSystem::thread_blocks(int nt) {
     prefix += block_cost_[b];
   }
   return thread_split_;
+}
+
+// A waiting thread's pause between looks at shared state.
+inline void spin_pause() {
+#if defined(__x86_64__) || defined(__i386__)
+  __builtin_ia32_pause();
+#endif
 }
 
 // One sweep over the blocks of block_ particles (sweep_block_size). Each block (1) compacts its candidate pairs
@@ -763,10 +780,29 @@ void DemSystem::sweep(const StateView& s, double h) {
     thread_contacts_.resize(static_cast<std::size_t>(omp_get_max_threads()));
   if (thread_sums_.size() < thread_contacts_.size()) thread_sums_.resize(thread_contacts_.size());
   const std::vector<std::size_t>& split = thread_blocks(omp_get_max_threads());
+  // Each thread sweeps its range of blocks (thread_blocks) from the front, then takes blocks from the back of
+  // another's (a block's work is the same whoever does it), and a block is finished by the first thread to find it
+  // ready (its own and its sources' sweeps done). With fixed ranges, a barrier before the blocks that wait for
+  // another thread's, and one for the position records, the threads waited 11-17 % of their time at N = 1e4 (for
+  // the boundary block's sources, and for a core slowed by the host). Particle k's sum is the same sequence of
+  // additions either way. `generation` marks this sweep's states of the blocks.
+  if (++sweep_generation_ == 0) {  // wrapped: no block may look swept or taken by this sweep
+    for (BlockWork& bw : blocks_) bw.swept = bw.taken = bw.filled = bw.filling = 0;
+    sweep_generation_ = 1;
+  }
+  const std::uint32_t generation = sweep_generation_;
+  std::atomic<std::size_t> finished{0};
+  if (thread_ranges_.size() < static_cast<std::size_t>(omp_get_max_threads()))
+    thread_ranges_.resize(static_cast<std::size_t>(omp_get_max_threads()));
+  std::uint64_t* const ranges = thread_ranges_.data();  // per thread: (front << 32) | end of its blocks left
+  const std::size_t requested = static_cast<std::size_t>(omp_get_max_threads());
+  for (std::size_t t = 0; t < requested; ++t) {
+    const bool balanced = split.size() == requested + 1;
+    ranges[t] = balanced ? (static_cast<std::uint64_t>(split[t]) << 32) | split[t + 1]
+                         : (static_cast<std::uint64_t>(nb * t / requested) << 32) | (nb * (t + 1) / requested);
+  }
 #pragma omp parallel if (nb > 1)
   {
-    // Each thread sweeps a contiguous range of blocks, and finishes a block at once unless a block of another thread
-    // pushes into it; those wait for the barrier. Particle k's sum is the same sequence of additions either way.
     const std::size_t nt = static_cast<std::size_t>(omp_get_num_threads());
     const std::size_t t = static_cast<std::size_t>(omp_get_thread_num());
     // the compacted contacts of the block being swept (a block's list is not needed once it is swept): one buffer
@@ -778,18 +814,31 @@ void DemSystem::sweep(const StateView& s, double h) {
     Push* const sums = sum_buffer.data();
     const bool balanced = split.size() == nt + 1;  // (the team may be smaller than asked for)
     const std::size_t b_lo = balanced ? split[t] : nb * t / nt, b_hi = balanced ? split[t + 1] : nb * (t + 1) / nt;
-    // The records the vector compaction reads, NaN radius for an inactive particle (every thread its own blocks'
-    // particles, then all of them are read: a barrier).
-    if (fast_compaction) {
-      const double nan = std::numeric_limits<double>::quiet_NaN();
-      PositionRadius* __restrict xr = position_radius_.data();
-      for (std::size_t k = b_lo * block_, k1 = std::min(n, b_hi * block_); k < k1; ++k)
-        xr[k] = {x[k].x, x[k].y, x[k].z, act[k] ? rad[k] : nan};
-      if (nt > 1) {
+    if (nt != requested) {  // (the team is smaller than asked for: an even split of its own)
 #pragma omp barrier
-      }
+      std::atomic_ref<std::uint64_t>(ranges[t]).store((static_cast<std::uint64_t>(b_lo) << 32) | b_hi,
+                                                      std::memory_order_relaxed);
+#pragma omp barrier
     }
-    for (std::size_t b = b_lo; b < b_hi; ++b) {
+    // The records the vector compaction and gather read (NaN radius for an inactive particle), block by block: a
+    // block's by the first thread to sweep a block that reads them, just before (no barrier; in this core's cache).
+    auto records_for = [&](std::size_t b) {
+      if (!fast_compaction) return;
+      for (std::size_t c = b; c <= blocks_[b].last_target; ++c) {
+        BlockWork& bc = blocks_[c];
+        if (std::atomic_ref<std::uint32_t>(bc.filled).load(std::memory_order_acquire) == generation) continue;
+        if (std::atomic_ref<std::uint32_t>(bc.filling).exchange(generation, std::memory_order_relaxed) != generation) {
+          const double nan = std::numeric_limits<double>::quiet_NaN();
+          PositionRadius* __restrict xr = position_radius_.data();
+          for (std::size_t k = c * block_, k1 = std::min(n, (c + 1) * block_); k < k1; ++k)
+            xr[k] = {x[k].x, x[k].y, x[k].z, act[k] ? rad[k] : nan};
+          std::atomic_ref<std::uint32_t>(bc.filled).store(generation, std::memory_order_release);
+        } else {
+          while (std::atomic_ref<std::uint32_t>(bc.filled).load(std::memory_order_acquire) != generation) spin_pause();
+        }
+      }
+    };
+    auto sweep_block = [&](std::size_t b) {
       const double started = omp_get_wtime();
       const std::size_t k0 = b * block_, k1 = std::min(n, k0 + block_);
       BlockWork& bw = blocks_[b];
@@ -928,19 +977,58 @@ void DemSystem::sweep(const StateView& s, double h) {
       bw.elastic = elastic; bw.slip = slip; bw.slip_power = slip_power;
       bw.overlap_ratio = overlap_ratio; bw.overlap_particle = overlap_particle;
       bw.shortened = shortened; bw.touching = touching;
-      bw.deferred = bw.first_source < b_lo;
-      if (!bw.deferred) finalize(b);
       const double took = omp_get_wtime() - started;
       bw.seconds = bw.seconds > 0 ? 0.5 * (bw.seconds + took) : took;
+      std::atomic_ref<std::uint32_t>(bw.swept).store(generation, std::memory_order_release);
+    };
+    // Finishes the first block in [from, to) that is ready (swept, and so is every block pushing into it) and not
+    // taken by another thread; whether there was one. `scan`: up to `to`, or only while a block's sources reach back
+    // to `from` (the blocks that sweeping block `from` may have made ready).
+    auto finish_one = [&](std::size_t from, std::size_t to, bool scan) {
+      for (std::size_t b = from; b < to; ++b) {
+        BlockWork& bw = blocks_[b];
+        if (!scan && bw.first_source > from) break;
+        if (std::atomic_ref<std::uint32_t>(bw.taken).load(std::memory_order_relaxed) == generation) continue;
+        bool ready = true;
+        for (std::size_t a = bw.first_source; a <= b && ready; ++a)
+          ready = std::atomic_ref<std::uint32_t>(blocks_[a].swept).load(std::memory_order_acquire) == generation;
+        if (!ready) continue;
+        if (std::atomic_ref<std::uint32_t>(bw.taken).exchange(generation, std::memory_order_acq_rel) == generation)
+          continue;  // another thread took it first
+        const double started = omp_get_wtime();
+        finalize(b);
+        bw.seconds += 0.5 * (omp_get_wtime() - started);  // (the smoothed share of this sweep)
+        finished.fetch_add(1, std::memory_order_release);
+        return true;
+      }
+      return false;
+    };
+    // Blocks to sweep: this thread's range from its front; once it is empty, another thread's from its back. Each
+    // block just swept is finished at once where it is ready; with nothing left to sweep, the blocks still to finish
+    // as they become ready.
+    auto take = [&](std::size_t u, bool front) -> std::size_t {
+      std::atomic_ref<std::uint64_t> r(ranges[u]);
+      std::uint64_t cur = r.load(std::memory_order_relaxed);
+      for (;;) {
+        const std::uint64_t f = cur >> 32, e = cur & 0xFFFFFFFFu;
+        if (f >= e) return nb;
+        const std::uint64_t next = front ? ((f + 1) << 32) | e : (f << 32) | (e - 1);
+        if (r.compare_exchange_weak(cur, next, std::memory_order_relaxed)) return front ? f : e - 1;
+      }
+    };
+    for (;;) {
+      std::size_t b = take(t, true);
+      for (std::size_t u = 1; b == nb && u < nt; ++u) b = take((t + u) % nt, false);
+      if (b == nb) break;
+      records_for(b);
+      sweep_block(b);
+      while (finish_one(b, nb, false)) {}
     }
-    if (nt > 1) {
-#pragma omp barrier
-      for (std::size_t b = b_lo; b < b_hi; ++b)
-        if (blocks_[b].deferred) {
-          const double started = omp_get_wtime();
-          finalize(b);
-          blocks_[b].seconds += 0.5 * (omp_get_wtime() - started);  // (the smoothed share of this sweep)
-        }
+    std::size_t low = 0;
+    while (finished.load(std::memory_order_acquire) < nb) {
+      while (low < nb && std::atomic_ref<std::uint32_t>(blocks_[low].taken).load(std::memory_order_relaxed) == generation)
+        ++low;
+      if (!finish_one(low, nb, true)) spin_pause();
     }
   }
   // Totals in block order.

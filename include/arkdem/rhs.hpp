@@ -116,8 +116,12 @@ struct BlockWork {
   double elastic = 0, slip = 0, slip_power = 0, power = 0;
   double after = 0;  // the result of compute_forces' per-block pass
   std::size_t first_source = 0;  // the earliest block with a contact reaching this block's particles (set at builds)
-  bool deferred = false;         // finished after the sweep's barrier (a block of another thread pushes into it)
   double seconds = 0;            // the block's sweep time, smoothed (balances the threads' block ranges)
+  // the last sweep (DemSystem's sweep generation) that swept this block, and that took it to finish (atomic_ref)
+  alignas(4) std::uint32_t swept = 0, taken = 0;
+  // the same for its particles' position records (filled, and taken to fill)
+  alignas(4) std::uint32_t filled = 0, filling = 0;
+  std::size_t last_target = 0;   // the last block with a particle of this block's contacts (set at builds)
   double overlap_ratio = 0;
   std::int64_t overlap_particle = -1, nonfinite = -1;
   std::size_t touching = 0, touching_pairs = 0, shortened = 0;
@@ -220,9 +224,13 @@ class DemSystem {
   void release_lists_from(std::size_t particles) { release_list_min_ = particles; }
   int kernel_lanes() const;  // contacts per law evaluation in the sweep: 1 (reference loop), 2, 4 or 8
   // The sweep's first block for each of nt threads (nt + 1 entries; blocks of block_size() particles), balanced by
-  // the blocks' measured sweep times. A pass over the particles between sweeps (velocity Verlet's opening kick) takes
-  // the same ranges, so that each thread finds its particles in its own cache.
+  // the blocks' measured sweep times: where each thread starts sweeping (a thread out of blocks takes the last ones
+  // left in another's range). A pass over the particles between sweeps (velocity Verlet's opening kick) takes the
+  // same ranges, so that each thread finds most of its particles in its own cache.
   const std::vector<std::size_t>& thread_blocks(int nt);
+  // For tests: these ranges (nt + 1 block numbers, rising, 0 to the block count) for nt threads instead of the
+  // balanced ones; empty: balanced again. A thread given none sweeps only what it takes from the others.
+  void set_thread_blocks(std::vector<std::size_t> split) { split_override_ = std::move(split); }
   // Deactivates particles whose centre left the simulation domain; returns how many did.
   std::size_t apply_domain();
 
@@ -290,10 +298,13 @@ class DemSystem {
   std::vector<PositionRadius> position_radius_;  // the sweep's: what the vector compaction reads
   std::size_t contact_room_ = 0;  // candidates of the largest block
   std::vector<std::size_t> thread_split_;  // thread_blocks()
+  std::vector<std::size_t> split_override_;  // set_thread_blocks()
   std::vector<double> block_cost_;
   std::vector<Vec3f> x_at_build_;
   double build_slack_ = 0;
   std::size_t rebuilds_ = 0;
+  std::uint32_t sweep_generation_ = 0;
+  std::vector<std::uint64_t> thread_ranges_;  // the sweep's blocks left per thread (atomic_ref)  // sweeps so far (wrapping; BlockWork::swept and taken)
   ForceOutput out_;
   double released_ = 0;                // elastic energy of bonds when they broke
   bool need_rate_ = false;

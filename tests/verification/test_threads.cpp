@@ -21,10 +21,12 @@ Scene frictional_walled_scene(long reorder_every) {
   return make_scene(j);
 }
 
-State run_with(int threads, long reorder_every = 0, bool release_lists = false) {
+// split: the threads' starting block ranges (DemSystem::set_thread_blocks), empty for the balanced ones
+State run_with(int threads, long reorder_every = 0, bool release_lists = false, std::vector<std::size_t> split = {}) {
   omp_set_num_threads(threads);
   Simulator s(frictional_walled_scene(reorder_every));
   if (release_lists) s.system().release_lists_from(0);
+  s.system().set_thread_blocks(split);
   std::size_t most = 0;
   while (!s.finished()) {
     EXPECT_FALSE(s.step());
@@ -71,4 +73,25 @@ TEST(Threads, ReleasingTheListsAtRebuildsChangesNothing) {
   EXPECT_TRUE(same_bits(kept.x, released.x) && same_bits(kept.x, released1.x));
   EXPECT_TRUE(same_bits(kept.v, released.v) && same_bits(kept.v, released1.v));
   EXPECT_TRUE(same_bits(kept.w, released.w) && same_bits(kept.w, released1.w));
+}
+
+// The sweep's blocks go to whichever thread is free: a thread whose range is empty takes blocks from the end of the
+// other's, and a block is finished (its queued pushes, the closing and next opening kick) by whoever finds it ready,
+// possibly before a block of the other thread that it does not depend on. Every way gives the one-thread trajectory:
+// all blocks started by thread 1 (thread 0 takes from the end of its range), all by thread 0, and four threads on
+// (usually) two cores, one block each.
+TEST(Threads, BlocksTakenFromAnotherThreadChangeNothing) {
+  const int before = omp_get_max_threads();
+  const State one = run_with(1);
+  omp_set_num_threads(2);
+  const std::size_t nb = Simulator(frictional_walled_scene(0)).system().state().size() / 1024;
+  ASSERT_EQ(nb, 4u);  // (2 x 2048 particles in blocks of 1024)
+  const State to_second = run_with(2, 0, false, {0, 0, nb}), to_first = run_with(2, 0, false, {0, nb, nb});
+  const State four = run_with(4, 0, false, {0, 1, 2, 3, 4});
+  omp_set_num_threads(before);
+  for (const State* s : {&to_second, &to_first, &four}) {
+    EXPECT_TRUE(same_bits(one.x, s->x));
+    EXPECT_TRUE(same_bits(one.v, s->v));
+    EXPECT_TRUE(same_bits(one.w, s->w));
+  }
 }
