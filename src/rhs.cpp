@@ -638,6 +638,57 @@ template <bool Rot>
 template <bool Rot>
 auto pushes_for(int lanes) { return lanes >= 4 && can_dispatch(lanes) ? &push_avx2<Rot> : nullptr; }
 
+// The sweep's passes over a block's particles in AVX2 (the same numbers as their plain loops: copies, and the
+// field's force m g with the same multiplications): a Push is three aligned 4-lane rows (f.x f.y f.z fd.x |
+// fd.y fd.z t.x t.y | t.z td.x td.y td.z), a 3-vector of a particle is stored as four numbers whose last one is the
+// next particle's first, written again by its own store (the block's last particle: three numbers, since the
+// next one is another block's). Per particle 3 stores where the plain loops made 7 (the start) and 8 (the flush):
+// on the 1e4 lattice these two passes were 13 % of a one-thread run, bound by their stores.
+// The sums at the start: m g on each active particle, zero elsewhere.
+[[gnu::target("avx2")]] void start_sums_avx2(Push* sums, const double* mass, const std::uint8_t* act, const Vec3& g,
+                                            std::size_t m) {
+  const Pack4 g4{g.x, g.y, g.z, 0.0}, zero{};
+  double* __restrict s = &sums[0].f.x;
+  for (std::size_t k = 0; k < m; ++k) {
+    const Pack4 a = act[k] ? splat<Pack4>(mass[k]) * g4 : zero;  // (m 0 = +0 for the positive finite mass)
+    store4(s + 12 * k, a); store4(s + 12 * k + 4, zero); store4(s + 12 * k + 8, zero);
+  }
+}
+// The sums into the force arrays (t, td null without rotation).
+[[gnu::target("avx2")]] void flush_sums_avx2(const Push* sums, std::size_t m, Vec3* f, Vec3* fd, Vec3* t, Vec3* td) {
+  if (m == 0) return;
+  const double* __restrict s = &sums[0].f.x;
+  double* __restrict pf = &f[0].x; double* __restrict pfd = &fd[0].x;
+  double* __restrict pt = t ? &t[0].x : nullptr; double* __restrict ptd = td ? &td[0].x : nullptr;
+  for (std::size_t k = 0; k + 1 < m; ++k) {
+    const Pack4 a = load4(s + 12 * k), b = load4(s + 12 * k + 4);
+    store4(pf + 3 * k, a);
+    store4(pfd + 3 * k, __builtin_shufflevector(a, b, 3, 4, 5, 6));
+    if (pt) {
+      const Pack4 c = load4(s + 12 * k + 8);
+      store4(pt + 3 * k, __builtin_shufflevector(b, c, 2, 3, 4, 5));
+      store4(ptd + 3 * k, __builtin_shufflevector(c, c, 1, 2, 3, 3));
+    }
+  }
+  const std::size_t k = m - 1;
+  f[k] = sums[k].f; fd[k] = sums[k].fd;
+  if (pt) { t[k] = sums[k].t; td[k] = sums[k].td; }
+}
+// The position records of particles [k0, k1): x and the radius, NaN for an inactive particle.
+[[gnu::target("avx2")]] void fill_records_avx2(PositionRadius* xr, const Vec3* x, const double* rad,
+                                              const std::uint8_t* act, std::size_t k0, std::size_t k1) {
+  if (k0 >= k1) return;
+  const double nan = std::numeric_limits<double>::quiet_NaN();
+  double* __restrict out = &xr[0].x;
+  const double* __restrict px = &x[0].x;
+  for (std::size_t k = k0; k + 1 < k1; ++k) {
+    const Pack4 p = load4(px + 3 * k), r = splat<Pack4>(act[k] ? rad[k] : nan);
+    store4(out + 4 * k, __builtin_shufflevector(p, r, 0, 1, 2, 7));
+  }
+  const std::size_t k = k1 - 1;
+  xr[k] = {x[k].x, x[k].y, x[k].z, act[k] ? rad[k] : nan};
+}
+
 inline bool finite3(const Vec3& a) { return std::isfinite(a.x) && std::isfinite(a.y) && std::isfinite(a.z); }
 
 // Whether the first n doubles of each of the arrays a[0 .. na) are all finite, eight at a time in AVX2: u - u is +0
@@ -774,6 +825,7 @@ void DemSystem::sweep(const StateView& s, double h) {
     bw.nonfinite = bad;
   };
   const bool fast_compaction = !reference_kernel_;  // the reference kernel takes the plain compaction loop
+  const bool avx2 = avx2_dispatch() && !reference_kernel_;  // the per-particle passes' AVX2 loops (the plain ones: reference)
   position_radius_.resize(n);
   const CompactInput compact_in{first, second, x, rad, act, position_radius_.data(), bonded, box_};
   if (thread_contacts_.size() < static_cast<std::size_t>(omp_get_max_threads()))
@@ -828,10 +880,14 @@ void DemSystem::sweep(const StateView& s, double h) {
         BlockWork& bc = blocks_[c];
         if (std::atomic_ref<std::uint32_t>(bc.filled).load(std::memory_order_acquire) == generation) continue;
         if (std::atomic_ref<std::uint32_t>(bc.filling).exchange(generation, std::memory_order_relaxed) != generation) {
-          const double nan = std::numeric_limits<double>::quiet_NaN();
-          PositionRadius* __restrict xr = position_radius_.data();
-          for (std::size_t k = c * block_, k1 = std::min(n, (c + 1) * block_); k < k1; ++k)
-            xr[k] = {x[k].x, x[k].y, x[k].z, act[k] ? rad[k] : nan};
+          const std::size_t k0 = c * block_, k1 = std::min(n, (c + 1) * block_);
+          if (avx2) {
+            fill_records_avx2(position_radius_.data(), x, rad, act, k0, k1);
+          } else {
+            const double nan = std::numeric_limits<double>::quiet_NaN();
+            PositionRadius* __restrict xr = position_radius_.data();
+            for (std::size_t k = k0; k < k1; ++k) xr[k] = {x[k].x, x[k].y, x[k].z, act[k] ? rad[k] : nan};
+          }
           std::atomic_ref<std::uint32_t>(bc.filled).store(generation, std::memory_order_release);
         } else {
           while (std::atomic_ref<std::uint32_t>(bc.filled).load(std::memory_order_acquire) != generation) spin_pause();
@@ -852,7 +908,8 @@ void DemSystem::sweep(const StateView& s, double h) {
       std::size_t touching = 0;
       // The block's particles' sums (stored into the force arrays when the block's contacts are done): the field's
       // and the applied loads first.
-      for (std::size_t k = k0; k < k1; ++k) sums[k - k0] = {act[k] ? mass[k] * gravity : Vec3{}, {}, {}, {}};
+      if (avx2) start_sums_avx2(sums, mass + k0, act + k0, gravity, k1 - k0);
+      else for (std::size_t k = k0; k < k1; ++k) sums[k - k0] = {act[k] ? mass[k] * gravity : Vec3{}, {}, {}, {}};
       for (auto it = std::lower_bound(loaded_.begin(), loaded_.end(), k0); it != loaded_.end() && *it < k1; ++it)
         if (act[*it]) sums[*it - k0].f += loaded_force_[static_cast<std::size_t>(it - loaded_.begin())];
       // (1) Compaction: the candidates that touch (neighbor/compact.hpp), in candidate order; the reference kernel
@@ -968,10 +1025,15 @@ void DemSystem::sweep(const StateView& s, double h) {
         add_to<Rot>(sums[i - k0], push_on_i(r));
       }
       // The block's sums into the force arrays (the pushes queued for its particles are added when it is finished).
-      for (std::size_t k = k0; k < k1; ++k) {
-        const Push& a = sums[k - k0];
-        o.force[k] = a.f; o.damping_force[k] = a.fd;
-        if constexpr (Rot) { o.torque[k] = a.t; o.damping_torque[k] = a.td; }
+      if (avx2) {
+        flush_sums_avx2(sums, k1 - k0, &o.force[k0], &o.damping_force[k0], Rot ? &o.torque[k0] : nullptr,
+                        Rot ? &o.damping_torque[k0] : nullptr);
+      } else {
+        for (std::size_t k = k0; k < k1; ++k) {
+          const Push& a = sums[k - k0];
+          o.force[k] = a.f; o.damping_force[k] = a.fd;
+          if constexpr (Rot) { o.torque[k] = a.t; o.damping_torque[k] = a.td; }
+        }
       }
       bw.queued = queued;
       bw.elastic = elastic; bw.slip = slip; bw.slip_power = slip_power;

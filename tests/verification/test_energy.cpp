@@ -127,6 +127,40 @@ TEST(Domain, ParticleLeavingBecomesInactiveAndFrozen) {
   EXPECT_GT(s.system().energies().removed, 0.0);
 }
 
+// A particle that leaves the domain while it still touches another stops acting at once, not only at the next
+// neighbour-list build: its pair stays in the list, and the sweep's position records give an inactive particle a
+// NaN radius, so the pair never counts as touching. Two spheres pressed together (overlap 0.02 r) push each other
+// apart; the leaving one's centre crosses the domain's edge at x = 1.985 r while they still overlap by 0.01 r.
+TEST(Domain, ParticleLeavingWhileTouchingStopsPushingAtOnce) {
+  const double r = 1e-3;
+  json j{{"materials", {material("m", 2500, 1e7, 0.3)}},
+         {"interactions", {hertz("m", "m", 1.0)}},
+         {"particles", {particle(1.98 * r, 0, 0, 0, 0, 0, r, "m"), particle(0, 0, 0, 0, 0, 0, r, "m")}},
+         {"simulator", simulator(1e-7, 1e-3, 1e-3)}};
+  j["simulator"]["simulation_domain"] = {{"min", {-0.01, -0.01, -0.01}}, {"max", {1.985 * r, 0.01, 0.01}}};
+  // and nine spheres at rest in a row nearby (2.2 r apart: candidates that never touch), so that the block has
+  // eight candidates and the vector compaction runs
+  for (int k = 0; k < 9; ++k) j["particles"].push_back(particle(-5 * r, 0, (-9 + 2.2 * k) * r, 0, 0, 0, r, "m"));
+  Simulator s(make_scene(j));
+  while (!s.finished() && s.system().state().active[0]) ASSERT_FALSE(s.step());
+  ASSERT_FALSE(s.system().state().active[0]);
+  const auto& st = s.system().state();
+  ASSERT_LT(norm(st.x[1] - st.x[0]), 2 * r);  // still overlapping
+  const std::size_t builds = s.system().rebuilds();
+  ASSERT_EQ(s.system().pairs().size(), 9u);  // the pair is still a candidate (and the row's eight)
+  ASSERT_EQ(s.system().pairs().first[0], 0u);
+  ASSERT_EQ(s.system().pairs().second[0], 1u);
+  const Vec3 v1 = st.v[1];
+  EXPECT_LT(v1.x, 0.0);  // pushed away from the leaving sphere
+  for (int k = 0; k < 20; ++k) {
+    ASSERT_FALSE(s.step());
+    EXPECT_EQ(norm(s.system().forces().force[1]), 0.0) << k;
+    EXPECT_EQ(s.system().forces().touching, 0u) << k;
+  }
+  EXPECT_EQ(s.system().rebuilds(), builds);  // no list build removed the pair meanwhile
+  EXPECT_EQ(s.system().state().v[1].x, v1.x);  // nothing acted on the other sphere since
+}
+
 TEST(Instability, LargeStepIsDetectedByOverlap) {
   // 5 T_Rayleigh: a wall impact overshoots far into the wall within one step.
   json j{{"materials", {material("m", 2500, 1e7, 0.3)}},
