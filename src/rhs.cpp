@@ -420,6 +420,39 @@ template <class Law, bool Rot>
                                                              int count, double h) {
   evaluate_columns<Law, Rot, Pack8>(pp, col, res, count, h);
 }
+// Wall contacts through the same kernels: columns DX (the wall's normal), RI (the centre's distance from the plane),
+// RJ (radius), MI (mass), VI, WI, XI; results as a particle contact's, TI and TDI the torques on the particle.
+template <class Law, bool Rot, PackType P>
+ARKDEM_INLINE void evaluate_wall_columns(const PairParams& pp, const Columns& col, Results& res, int count, double h) {
+  for (int q = 0; q < count; q += lanes_of<P>) {
+    auto in = [&col, q](int k) { P a; std::memcpy(&a, &col[k][q], sizeof a); return a; };
+    auto in3 = [&in](int k) { return Vec3T<P>{in(k), in(k + 1), in(k + 2)}; };
+    const ContactGeometryT<P> g = wall_geometry<Rot>(in3(DX), in(RI), in(RJ), in(MI), in3(VI), Rot ? in3(WI) : Vec3T<P>{});
+    const ContactResultT<P> r = evaluate_contact<Law, Rot>(pp, g, in3(XI), h);
+    auto out = [&res, q](int k, const P& a) { std::memcpy(&res[k][q], &a, sizeof a); };
+    auto out3 = [&out](int k, const Vec3T<P>& a) { out(k, a.x); out(k + 1, a.y); out(k + 2, a.z); };
+    out3(F, r.force); out3(HI, r.history); out(FN, r.f_normal); out(EN, r.energy); out3(FD, r.damping_force);
+    out(SL, r.slip_loss); out(SP, r.slip_power); out(SH, select(r.shortened, splat<P>(1.0), P{}));
+    out3(NN, g.n); out3(VT, g.v_t);
+    out(OV, g.overlap);
+    if constexpr (Rot) { out3(TI, r.torque_i); out3(TDI, r.damping_torque_i); }
+  }
+}
+template <class Law, bool Rot>
+void wall_columns_native(const PairParams& pp, const Columns& col, Results& res, int count, double h) {
+  evaluate_wall_columns<Law, Rot, NativePack>(pp, col, res, count, h);
+}
+template <class Law, bool Rot>
+[[gnu::target("avx2"), gnu::flatten]] void wall_columns_avx2(const PairParams& pp, const Columns& col, Results& res,
+                                                              int count, double h) {
+  evaluate_wall_columns<Law, Rot, Pack4>(pp, col, res, count, h);
+}
+template <class Law, bool Rot>
+[[gnu::target("avx512f,avx512dq,avx512vl"), gnu::flatten]] void wall_columns_avx512(const PairParams& pp, const Columns& col,
+                                                                                  Results& res, int count, double h) {
+  evaluate_wall_columns<Law, Rot, Pack8>(pp, col, res, count, h);
+}
+
 // Whether this build can dispatch to the 4-lane AVX2 or 8-lane AVX-512 kernel on this processor: only where it is
 // wider than the build's own width, and not without optimisation (no inlining at -O0, so `flatten` could not keep
 // the packs inside the target functions).
@@ -454,6 +487,11 @@ template <class Law, bool Rot>
 auto columns_for(int lanes) {
   if (lanes == lanes_of<NativePack>) return &columns_native<Law, Rot>;
   return lanes == 8 ? &columns_avx512<Law, Rot> : &columns_avx2<Law, Rot>;
+}
+template <class Law, bool Rot>
+auto wall_columns_for(int lanes) {
+  if (lanes == lanes_of<NativePack>) return &wall_columns_native<Law, Rot>;
+  return lanes == 8 ? &wall_columns_avx512<Law, Rot> : &wall_columns_avx2<Law, Rot>;
 }
 
 // What the columns of a chunk of contacts are gathered from.
@@ -783,6 +821,13 @@ void DemSystem::sweep(const StateView& s, double h) {
   const bool hist_rate = history_ && need_rate_;  // the history's rate is ARKODE's (y' of the history slots)
   // the vector kernel needs one parameter set and one normal law; the scalar loop is its reference
   const bool vector = uses_vector_kernel();
+  // the walls' one parameter set where the vector kernel runs and every wall has the same (-1: the plain loop)
+  int wall_params = -1;
+  if constexpr (!std::is_same_v<Law, MixedNormal>) if (vector && !scene_.walls.empty()) {
+    wall_params = table_.lookup(0, scene_.walls[0].material);
+    for (const PlaneWall& wall : scene_.walls)
+      if (table_.lookup(0, wall.material) != wall_params) wall_params = -1;
+  }
   ForceOutput& o = out_;
   const bool rate = need_rate_;
   // (3) + (4) for block b, once every block that pushes into it (or reads its particles: the same blocks) is done.
@@ -831,6 +876,7 @@ void DemSystem::sweep(const StateView& s, double h) {
   if (thread_contacts_.size() < static_cast<std::size_t>(omp_get_max_threads()))
     thread_contacts_.resize(static_cast<std::size_t>(omp_get_max_threads()));
   if (thread_sums_.size() < thread_contacts_.size()) thread_sums_.resize(thread_contacts_.size());
+  if (thread_walls_.size() < thread_contacts_.size()) thread_walls_.resize(thread_contacts_.size());
   const std::vector<std::size_t>& split = thread_blocks(omp_get_max_threads());
   // Each thread sweeps its range of blocks (thread_blocks) from the front, then takes blocks from the back of
   // another's (a block's work is the same whoever does it), and a block is finished by the first thread to find it
@@ -1001,28 +1047,81 @@ void DemSystem::sweep(const StateView& s, double h) {
         const std::uint32_t p = ct[overlap_contact], i = first[p], j = second[p];
         overlap_particle = rad[i] <= rad[j] ? i : j;
       }
-      for (std::uint32_t q = wall_offsets_[k0]; q < wall_offsets_[k1]; ++q) {
-        const std::uint32_t i = wall_pairs_.first[q];
-        const PlaneWall& wall = scene_.walls[wall_pairs_.second[q]];
-        const double dist = dot(x[i] - wall.point, wall.normal);
-        if (!act[i] || dist >= rad[i]) {
-          o.wall_touch[q] = 0;
-          if (history_) { o.wall_history[q] = {}; if (hist_rate) o.wall_rate[q] = {}; }
-          continue;
+      // The walls, in wall-pair order: the touching ones through the vector kernel where every wall has the same
+      // parameters (the same numbers as the loop below, and the same sums: totals and pushes in wall-pair order).
+      const std::uint32_t q0 = wall_offsets_[k0], q1 = wall_offsets_[k1];
+      auto untouched = [&](std::uint32_t q) {
+        o.wall_touch[q] = 0;
+        if (history_) { o.wall_history[q] = {}; if (hist_rate) o.wall_rate[q] = {}; }
+      };
+      bool walls_vectorised = false;
+      if constexpr (!std::is_same_v<Law, MixedNormal>) if (wall_params >= 0 && q1 > q0) {
+        walls_vectorised = true;
+        std::vector<std::uint32_t>& wall_buffer = thread_walls_[t];
+        if (wall_buffer.size() < q1 - q0) wall_buffer.resize(q1 - q0);  // (only grows)
+        std::uint32_t* wc = wall_buffer.data();
+        std::uint32_t nw = 0;
+        for (std::uint32_t q = q0; q < q1; ++q) {
+          const std::uint32_t i = wall_pairs_.first[q];
+          const PlaneWall& wall = scene_.walls[wall_pairs_.second[q]];
+          if (!act[i] || dot(x[i] - wall.point, wall.normal) >= rad[i]) { untouched(q); continue; }
+          o.wall_touch[q] = 1;
+          wc[nw++] = q;
         }
-        o.wall_touch[q] = 1;
-        ++touching;
-        const ContactGeometry g = wall_geometry<Rot>(wall.normal, dist, rad[i], mass[i], v[i], Rot ? w[i] : Vec3{});
-        const PairParams& pp = table_.params[table_.lookup(mat[i], wall.material)];
-        const ContactResult r = evaluate_contact<Law, Rot>(pp, g, s.wall_hist[q], h);
-        o.wall_history[q] = r.history;
-        if (hist_rate) o.wall_rate[q] = g.v_t;
-        if (want_forces) { o.wall_fn[q] = r.f_normal; o.wall_ft[q] = std::sqrt(norm2(r.force - r.f_normal * g.n)); }
-        shortened += r.shortened;
-        elastic += r.energy; slip += r.slip_loss; slip_power += r.slip_power;
-        const double ratio = g.overlap / rad[i];
-        if (ratio > overlap_ratio) { overlap_ratio = ratio; overlap_particle = i; }
-        add_to<Rot>(sums[i - k0], push_on_i(r));
+        touching += nw;
+        const PairParams& pw = table_.params[static_cast<std::size_t>(wall_params)];
+        alignas(64) Columns col;
+        alignas(64) Results res;
+        const int lanes = lanes_within(lane_limit_);
+        auto columns = wall_columns_for<Law, Rot>(lanes);
+        for (std::uint32_t c0 = 0; c0 < nw; c0 += kChunk) {
+          const int m = static_cast<int>(std::min<std::uint32_t>(kChunk, nw - c0));
+          const int mp = (m + 7) / 8 * 8;
+          for (int c = 0; c < mp; ++c) {
+            const std::uint32_t q = wc[c0 + std::min(c, m - 1)], i = wall_pairs_.first[q];
+            const PlaneWall& wall = scene_.walls[wall_pairs_.second[q]];
+            const Vec3& hist = s.wall_hist[q];
+            for (int k = 0; k < 3; ++k) {
+              col[DX + k][c] = wall.normal[k]; col[VI + k][c] = v[i][k]; col[XI + k][c] = hist[k];
+              if constexpr (Rot) col[WI + k][c] = w[i][k];
+            }
+            col[RI][c] = dot(x[i] - wall.point, wall.normal); col[RJ][c] = rad[i]; col[MI][c] = mass[i];
+          }
+          columns(pw, col, res, mp, h);
+          for (int c = 0; c < m; ++c) {
+            const std::uint32_t q = wc[c0 + c], i = wall_pairs_.first[q];
+            auto R3 = [&res, c](int k) { return Vec3{res[k][c], res[k + 1][c], res[k + 2][c]}; };
+            o.wall_history[q] = R3(HI);
+            if (hist_rate) o.wall_rate[q] = R3(VT);
+            if (want_forces) { o.wall_fn[q] = res[FN][c]; o.wall_ft[q] = std::sqrt(norm2(R3(F) - res[FN][c] * R3(NN))); }
+            shortened += res[SH][c] != 0;
+            elastic += res[EN][c]; slip += res[SL][c]; slip_power += res[SP][c];
+            const double ratio = res[OV][c] / rad[i];
+            if (ratio > overlap_ratio) { overlap_ratio = ratio; overlap_particle = i; }
+            add_to<Rot>(sums[i - k0], push_on_i<Rot>(res, c));
+          }
+        }
+      }
+      if (!walls_vectorised) {
+        for (std::uint32_t q = q0; q < q1; ++q) {
+          const std::uint32_t i = wall_pairs_.first[q];
+          const PlaneWall& wall = scene_.walls[wall_pairs_.second[q]];
+          const double dist = dot(x[i] - wall.point, wall.normal);
+          if (!act[i] || dist >= rad[i]) { untouched(q); continue; }
+          o.wall_touch[q] = 1;
+          ++touching;
+          const ContactGeometry g = wall_geometry<Rot>(wall.normal, dist, rad[i], mass[i], v[i], Rot ? w[i] : Vec3{});
+          const PairParams& pp = table_.params[table_.lookup(mat[i], wall.material)];
+          const ContactResult r = evaluate_contact<Law, Rot>(pp, g, s.wall_hist[q], h);
+          o.wall_history[q] = r.history;
+          if (hist_rate) o.wall_rate[q] = g.v_t;
+          if (want_forces) { o.wall_fn[q] = r.f_normal; o.wall_ft[q] = std::sqrt(norm2(r.force - r.f_normal * g.n)); }
+          shortened += r.shortened;
+          elastic += r.energy; slip += r.slip_loss; slip_power += r.slip_power;
+          const double ratio = g.overlap / rad[i];
+          if (ratio > overlap_ratio) { overlap_ratio = ratio; overlap_particle = i; }
+          add_to<Rot>(sums[i - k0], push_on_i(r));
+        }
       }
       // The block's sums into the force arrays (the pushes queued for its particles are added when it is finished).
       if (avx2) {

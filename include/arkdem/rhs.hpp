@@ -294,6 +294,7 @@ class DemSystem {
   std::vector<BlockWork> blocks_;                             // per block, reused
   // per thread: the touching candidate pairs of the block it sweeps, in list order (room for contact_room_)
   std::vector<std::vector<std::uint32_t>> thread_contacts_;
+  std::vector<std::vector<std::uint32_t>> thread_walls_;  // per thread: the touching wall pairs of the block being swept
   std::vector<std::vector<Push>> thread_sums_;  // per thread: the sums of the block being swept, one per particle
   std::vector<PositionRadius> position_radius_;  // the sweep's: what the vector compaction reads
   std::size_t contact_room_ = 0;  // candidates of the largest block
