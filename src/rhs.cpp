@@ -379,14 +379,20 @@ struct ContactTotals {
   t.shortened += shortened;
 }
 
-template <class Law, bool Rot, PackType P>
+// Wall = true: wall contacts through the same kernels, columns DX (the wall's normal), RI (the centre's distance
+// from the plane), RJ (radius), MI (mass), VI, WI, XI; TI and TDI are the torques on the particle.
+template <class Law, bool Rot, PackType P, bool Wall>
 ARKDEM_INLINE void evaluate_columns(const PairParams& pp, const Columns& col, Results& res, int count,
                                   double h) {
   for (int q = 0; q < count; q += lanes_of<P>) {
     auto in = [&col, q](int k) { P a; std::memcpy(&a, &col[k][q], sizeof a); return a; };
     auto in3 = [&in](int k) { return Vec3T<P>{in(k), in(k + 1), in(k + 2)}; };
-    const Vec3T<P> wi = Rot ? in3(WI) : Vec3T<P>{}, wj = Rot ? in3(WJ) : Vec3T<P>{};
-    const ContactGeometryT<P> g = pair_geometry<Rot>(in3(DX), in(RI), in(RJ), in(MI), in(MJ), in3(VI), in3(VJ), wi, wj);
+    const Vec3T<P> wi = Rot ? in3(WI) : Vec3T<P>{};
+    auto geometry = [&]() {
+      if constexpr (Wall) return wall_geometry<Rot>(in3(DX), in(RI), in(RJ), in(MI), in3(VI), wi);
+      else return pair_geometry<Rot>(in3(DX), in(RI), in(RJ), in(MI), in(MJ), in3(VI), in3(VJ), wi, Rot ? in3(WJ) : Vec3T<P>{});
+    };
+    const ContactGeometryT<P> g = geometry();
     const ContactResultT<P> r = evaluate_contact<Law, Rot>(pp, g, in3(XI), h);
     auto out = [&res, q](int k, const P& a) { std::memcpy(&res[k][q], &a, sizeof a); };
     auto out3 = [&out](int k, const Vec3T<P>& a) { out(k, a.x); out(k + 1, a.y); out(k + 2, a.z); };
@@ -394,65 +400,35 @@ ARKDEM_INLINE void evaluate_columns(const PairParams& pp, const Columns& col, Re
     out(SL, r.slip_loss); out(SP, r.slip_power); out(SH, select(r.shortened, splat<P>(1.0), P{}));
     out3(NN, g.n); out3(VT, g.v_t);
     out(OV, g.overlap);
-    if constexpr (Rot) { out3(TI, r.torque_i); out3(TJ, r.torque_j); out3(TDI, r.damping_torque_i); out3(TDJ, r.damping_torque_j); }
+    if constexpr (Rot) {
+      out3(TI, r.torque_i); out3(TDI, r.damping_torque_i);
+      if constexpr (!Wall) { out3(TJ, r.torque_j); out3(TDJ, r.damping_torque_j); }
+    }
   }
 }
 
 // The build's own width (SSE2 pairs on a portable build), and four lanes in an AVX2 function that a portable build
 // calls when the processor has AVX2 (the same results: lanes compute what the scalar code computes).
-template <class Law, bool Rot>
+template <class Law, bool Rot, bool Wall>
 void columns_native(const PairParams& pp, const Columns& col, Results& res, int count, double h) {
-  evaluate_columns<Law, Rot, NativePack>(pp, col, res, count, h);
+  evaluate_columns<Law, Rot, NativePack, Wall>(pp, col, res, count, h);
 }
 // `flatten` inlines every call into it, so that no pack crosses a call between this AVX2 function and the
 // default-target code of the law templates: a 32-byte vector argument is passed differently with and without AVX
 // (an -O2 sanitizer build, which left pair_geometry and tangential_force out of line, computed garbage).
-template <class Law, bool Rot>
+template <class Law, bool Rot, bool Wall>
 [[gnu::target("avx2"), gnu::flatten]] void columns_avx2(const PairParams& pp, const Columns& col, Results& res,
                                                          int count, double h) {
-  evaluate_columns<Law, Rot, Pack4>(pp, col, res, count, h);
+  evaluate_columns<Law, Rot, Pack4, Wall>(pp, col, res, count, h);
 }
 // Eight lanes in one AVX-512 register (and 32 registers instead of 16: the 4-lane kernel spills). With DQ and VL: a
 // comparison's mask register becomes a vector of lanes (vpmovm2q) in one instruction; with AVX-512F alone GCC
 // compared lane by lane in scalar code.
-template <class Law, bool Rot>
+template <class Law, bool Rot, bool Wall>
 [[gnu::target("avx512f,avx512dq,avx512vl"), gnu::flatten]] void columns_avx512(const PairParams& pp, const Columns& col, Results& res,
                                                              int count, double h) {
-  evaluate_columns<Law, Rot, Pack8>(pp, col, res, count, h);
+  evaluate_columns<Law, Rot, Pack8, Wall>(pp, col, res, count, h);
 }
-// Wall contacts through the same kernels: columns DX (the wall's normal), RI (the centre's distance from the plane),
-// RJ (radius), MI (mass), VI, WI, XI; results as a particle contact's, TI and TDI the torques on the particle.
-template <class Law, bool Rot, PackType P>
-ARKDEM_INLINE void evaluate_wall_columns(const PairParams& pp, const Columns& col, Results& res, int count, double h) {
-  for (int q = 0; q < count; q += lanes_of<P>) {
-    auto in = [&col, q](int k) { P a; std::memcpy(&a, &col[k][q], sizeof a); return a; };
-    auto in3 = [&in](int k) { return Vec3T<P>{in(k), in(k + 1), in(k + 2)}; };
-    const ContactGeometryT<P> g = wall_geometry<Rot>(in3(DX), in(RI), in(RJ), in(MI), in3(VI), Rot ? in3(WI) : Vec3T<P>{});
-    const ContactResultT<P> r = evaluate_contact<Law, Rot>(pp, g, in3(XI), h);
-    auto out = [&res, q](int k, const P& a) { std::memcpy(&res[k][q], &a, sizeof a); };
-    auto out3 = [&out](int k, const Vec3T<P>& a) { out(k, a.x); out(k + 1, a.y); out(k + 2, a.z); };
-    out3(F, r.force); out3(HI, r.history); out(FN, r.f_normal); out(EN, r.energy); out3(FD, r.damping_force);
-    out(SL, r.slip_loss); out(SP, r.slip_power); out(SH, select(r.shortened, splat<P>(1.0), P{}));
-    out3(NN, g.n); out3(VT, g.v_t);
-    out(OV, g.overlap);
-    if constexpr (Rot) { out3(TI, r.torque_i); out3(TDI, r.damping_torque_i); }
-  }
-}
-template <class Law, bool Rot>
-void wall_columns_native(const PairParams& pp, const Columns& col, Results& res, int count, double h) {
-  evaluate_wall_columns<Law, Rot, NativePack>(pp, col, res, count, h);
-}
-template <class Law, bool Rot>
-[[gnu::target("avx2"), gnu::flatten]] void wall_columns_avx2(const PairParams& pp, const Columns& col, Results& res,
-                                                              int count, double h) {
-  evaluate_wall_columns<Law, Rot, Pack4>(pp, col, res, count, h);
-}
-template <class Law, bool Rot>
-[[gnu::target("avx512f,avx512dq,avx512vl"), gnu::flatten]] void wall_columns_avx512(const PairParams& pp, const Columns& col,
-                                                                                  Results& res, int count, double h) {
-  evaluate_wall_columns<Law, Rot, Pack8>(pp, col, res, count, h);
-}
-
 // Whether this build can dispatch to the 4-lane AVX2 or 8-lane AVX-512 kernel on this processor: only where it is
 // wider than the build's own width, and not without optimisation (no inlining at -O0, so `flatten` could not keep
 // the packs inside the target functions).
@@ -483,15 +459,10 @@ int lanes_within(int limit) {
     if (can_dispatch(w) && (limit <= 0 || w <= limit)) lanes = w;
   return lanes;
 }
-template <class Law, bool Rot>
+template <class Law, bool Rot, bool Wall = false>
 auto columns_for(int lanes) {
-  if (lanes == lanes_of<NativePack>) return &columns_native<Law, Rot>;
-  return lanes == 8 ? &columns_avx512<Law, Rot> : &columns_avx2<Law, Rot>;
-}
-template <class Law, bool Rot>
-auto wall_columns_for(int lanes) {
-  if (lanes == lanes_of<NativePack>) return &wall_columns_native<Law, Rot>;
-  return lanes == 8 ? &wall_columns_avx512<Law, Rot> : &wall_columns_avx2<Law, Rot>;
+  if (lanes == lanes_of<NativePack>) return &columns_native<Law, Rot, Wall>;
+  return lanes == 8 ? &columns_avx512<Law, Rot, Wall> : &columns_avx2<Law, Rot, Wall>;
 }
 
 // What the columns of a chunk of contacts are gathered from.
@@ -1073,7 +1044,7 @@ void DemSystem::sweep(const StateView& s, double h) {
         alignas(64) Columns col;
         alignas(64) Results res;
         const int lanes = lanes_within(lane_limit_);
-        auto columns = wall_columns_for<Law, Rot>(lanes);
+        auto columns = columns_for<Law, Rot, true>(lanes);
         for (std::uint32_t c0 = 0; c0 < nw; c0 += kChunk) {
           const int m = static_cast<int>(std::min<std::uint32_t>(kChunk, nw - c0));
           const int mp = (m + 7) / 8 * 8;
