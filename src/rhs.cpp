@@ -652,7 +652,9 @@ auto pushes_for(int lanes) { return lanes >= 4 && can_dispatch(lanes) ? &push_av
 // fd.y fd.z t.x t.y | t.z td.x td.y td.z), a 3-vector of a particle is stored as four numbers whose last one is the
 // next particle's first, written again by its own store (the block's last particle: three numbers, since the
 // next one is another block's). Per particle 3 stores where the plain loops made 7 (the start) and 8 (the flush):
-// on the 1e4 lattice these two passes were 13 % of a one-thread run, bound by their stores.
+// on the 1e4 lattice these two passes and the records' fill were 17 % of a one-thread run; the start and the fill
+// got faster (1e4 lattice 0.837 -> 0.785 s), the flush did not (its stores miss the caches: the force arrays of
+// 1e4 particles do not stay in L2 from one step to the next).
 // The sums at the start: m g on each active particle, zero elsewhere.
 [[gnu::target("avx2")]] void start_sums_avx2(Push* sums, const double* mass, const std::uint8_t* act, const Vec3& g,
                                             std::size_t m) {
