@@ -867,9 +867,9 @@ void DemSystem::sweep(const StateView& s, double h) {
     thread_ranges_.resize(static_cast<std::size_t>(omp_get_max_threads()));
   std::uint64_t* const ranges = thread_ranges_.data();  // per thread: (front << 32) | end of its blocks left
   const std::size_t requested = static_cast<std::size_t>(omp_get_max_threads());
+  const bool split_fits = split.size() == requested + 1;
   for (std::size_t t = 0; t < requested; ++t) {
-    const bool balanced = split.size() == requested + 1;
-    ranges[t] = balanced ? (static_cast<std::uint64_t>(split[t]) << 32) | split[t + 1]
+    ranges[t] = split_fits ? (static_cast<std::uint64_t>(split[t]) << 32) | split[t + 1]
                          : (static_cast<std::uint64_t>(nb * t / requested) << 32) | (nb * (t + 1) / requested);
   }
 #pragma omp parallel if (nb > 1)

@@ -44,7 +44,8 @@ double kick_range(DemSystem& sys, double c, double drift, std::size_t k0, std::s
 void opening_parts(DemSystem& sys, double c, double drift, double* part) {
   const std::size_t n = sys.state().size();
   const std::size_t nc = (n + kSumChunk - 1) / kSumChunk;
-  // Each thread kicks the particles it sweeps (DemSystem::thread_blocks): with an even split of its own, up to a
+  // Each thread kicks the particles of the blocks it starts sweeping from (DemSystem::thread_blocks; it sweeps most
+  // of them, taking others' only at the end): with an even split of its own, up to a
   // fifth of the particles moved between the two cores' caches twice a step in a settling bed (13 % of a 1e4 run on
   // two threads). Which thread kicks a chunk changes no result.
   const std::vector<std::size_t>& blocks = sys.thread_blocks(omp_get_max_threads());
