@@ -307,13 +307,6 @@ void DemSystem::restore_checkpoint(const SystemCheckpoint& c) {
 }
 
 namespace {
-// Adds one contact's push to its particle (the single place where contributions are summed).
-template <bool Rot>
-inline void add_push(ForceOutput& o, std::uint32_t k, const Push& c) {
-  o.force[k] += c.f;
-  o.damping_force[k] += c.fd;
-  if constexpr (Rot) { o.torque[k] += c.t; o.damping_torque[k] += c.td; }
-}
 // The vectorised contact kernel: columns of gathered contacts in, columns of results out (one contact per column
 // entry), a pack of lanes_of<P> contacts per law evaluation. kChunk contacts per call.
 constexpr int kChunk = 64;
@@ -804,26 +797,36 @@ void DemSystem::sweep(const StateView& s, double h) {
   ForceOutput& o = out_;
   const bool rate = need_rate_;
   // (3) + (4) for block b, once every block that pushes into it (or reads its particles: the same blocks) is done.
-  auto finalize = [&](std::size_t b) {
+  // `damping`: where the block's damping forces and torques are (null: the force arrays; else [0, block_) and
+  // [block_, 2 block_) of a thread's buffer).
+  auto finalize = [&](std::size_t b, Vec3* damping) {
     const std::size_t k0 = b * block_, k1 = std::min(n, k0 + block_);
     BlockWork& bw = blocks_[b];
+    Vec3* const fd = damping ? damping : &o.damping_force[k0];
+    Vec3* const td = damping ? damping + block_ : Rot ? &o.damping_torque[k0] : nullptr;
     // (3) The pushes queued for this block's particles, in block order.
     for (std::size_t src = bw.first_source; src < b; ++src) {
       const BlockWork& from = blocks_[src];
       const std::uint32_t* to = from.push_to.data();
-      for (std::size_t e = 0, ne = from.queued; e < ne; ++e)
-        if (to[e] >= k0 && to[e] < k1) add_push<Rot>(o, to[e], from.push[e]);
+      for (std::size_t e = 0, ne = from.queued; e < ne; ++e) {
+        if (to[e] < k0 || to[e] >= k1) continue;
+        const Push& c = from.push[e];
+        const std::size_t k = to[e];
+        o.force[k] += c.f; fd[k - k0] += c.fd;
+        if constexpr (Rot) { o.torque[k] += c.t; td[k - k0] += c.td; }
+      }
     }
     // (4) For the RK path only the dissipation rate of the viscous and rolling forces; `after`; the finiteness
     // check (state and forces: a huge finite velocity can overflow a position).
     double pw = bw.slip_power;
     if (rate)
       for (std::size_t k = k0; k < k1; ++k) {
-        pw -= dot(o.damping_force[k], v[k]);
-        if constexpr (Rot) pw -= dot(o.damping_torque[k], w[k]);
+        pw -= dot(fd[k - k0], v[k]);
+        if constexpr (Rot) pw -= dot(td[k - k0], w[k]);
       }
     bw.power = rate ? pw : 0.0;
-    const BlockPassResult pass = after_ ? (*after_)(k0, k1) : BlockPassResult{};
+    const BlockForces forces{&o.force[k0], Rot ? &o.torque[k0] : nullptr, fd, td};
+    const BlockPassResult pass = after_ ? (*after_)(k0, k1, forces) : BlockPassResult{};
     bw.after = pass.value;
     // The check runs after the pass, on what it wrote (a non-finite value in a particle's state or forces gives a
     // non-finite new state: v + c F/m, w + c M/I, x + h v), and not at all where the pass vouches for its results.
@@ -850,6 +853,7 @@ void DemSystem::sweep(const StateView& s, double h) {
     thread_contacts_.resize(static_cast<std::size_t>(omp_get_max_threads()));
   if (thread_sums_.size() < thread_contacts_.size()) thread_sums_.resize(thread_contacts_.size());
   if (thread_walls_.size() < thread_contacts_.size()) thread_walls_.resize(thread_contacts_.size());
+  if (thread_damping_.size() < thread_contacts_.size()) thread_damping_.resize(thread_contacts_.size());
   const std::vector<std::size_t>& split = thread_blocks(omp_get_max_threads());
   // Each thread sweeps its range of blocks (thread_blocks) from the front, then takes blocks from the back of
   // another's (a block's work is the same whoever does it), and a block is finished by the first thread to find it
@@ -883,6 +887,9 @@ void DemSystem::sweep(const StateView& s, double h) {
     std::vector<Push>& sum_buffer = thread_sums_[t];
     if (sum_buffer.size() < block_) sum_buffer.resize(block_);
     Push* const sums = sum_buffer.data();
+    std::vector<Vec3>& damping_buffer = thread_damping_[t];
+    if (!keep_damping_ && damping_buffer.size() < 2 * block_) damping_buffer.resize(2 * block_);
+    Vec3* const damping = keep_damping_ ? nullptr : damping_buffer.data();
     const bool balanced = split.size() == nt + 1;  // (the team may be smaller than asked for)
     const std::size_t b_lo = balanced ? split[t] : nb * t / nt, b_hi = balanced ? split[t + 1] : nb * (t + 1) / nt;
     if (nt != requested) {  // (the team is smaller than asked for: an even split of its own)
@@ -1096,15 +1103,24 @@ void DemSystem::sweep(const StateView& s, double h) {
           add_to<Rot>(sums[i - k0], push_on_i(r));
         }
       }
-      // The block's sums into the force arrays (the pushes queued for its particles are added when it is finished).
+      // Whether this thread finishes the block right here: where every block pushing into it is swept (on one
+      // thread, every block) and the evaluation lets its damping forces stay in this thread's buffer (the other
+      // blocks are finished from the arrays, by whichever thread finds them ready).
+      bool own = damping != nullptr;
+      for (std::size_t a = bw.first_source; a < b && own; ++a)
+        own = std::atomic_ref<std::uint32_t>(blocks_[a].swept).load(std::memory_order_acquire) == generation;
+      // The block's sums into the force arrays, its damping ones into the buffer where it is finished here (the
+      // pushes queued for its particles are added when it is finished). 1e4 lattice, one thread: the damping
+      // arrays' stores missed the caches (the arrays of 1e4 particles do not stay in L2 from one step to the next).
+      Vec3* const fd = own ? damping : &o.damping_force[k0];
+      Vec3* const td = own ? damping + block_ : Rot ? &o.damping_torque[k0] : nullptr;
       if (avx2) {
-        flush_sums_avx2(sums, k1 - k0, &o.force[k0], &o.damping_force[k0], Rot ? &o.torque[k0] : nullptr,
-                        Rot ? &o.damping_torque[k0] : nullptr);
+        flush_sums_avx2(sums, k1 - k0, &o.force[k0], fd, Rot ? &o.torque[k0] : nullptr, td);
       } else {
         for (std::size_t k = k0; k < k1; ++k) {
           const Push& a = sums[k - k0];
-          o.force[k] = a.f; o.damping_force[k] = a.fd;
-          if constexpr (Rot) { o.torque[k] = a.t; o.damping_torque[k] = a.td; }
+          o.force[k] = a.f; fd[k - k0] = a.fd;
+          if constexpr (Rot) { o.torque[k] = a.t; td[k - k0] = a.td; }
         }
       }
       bw.queued = queued;
@@ -1113,11 +1129,20 @@ void DemSystem::sweep(const StateView& s, double h) {
       bw.shortened = shortened; bw.touching = touching;
       const double took = omp_get_wtime() - started;
       bw.seconds = bw.seconds > 0 ? 0.5 * (bw.seconds + took) : took;
+      // taken before it is seen swept: no other thread can be finishing it (readiness needs it swept)
+      if (own) std::atomic_ref<std::uint32_t>(bw.taken).store(generation, std::memory_order_relaxed);
       std::atomic_ref<std::uint32_t>(bw.swept).store(generation, std::memory_order_release);
+      return own;
     };
     // Finishes the first block in [from, to) that is ready (swept, and so is every block pushing into it) and not
     // taken by another thread; whether there was one. `scan`: up to `to`, or only while a block's sources reach back
     // to `from` (the blocks that sweeping block `from` may have made ready).
+    auto finish = [&](std::size_t b, Vec3* damping_of_b) {
+      const double started = omp_get_wtime();
+      finalize(b, damping_of_b);
+      blocks_[b].seconds += 0.5 * (omp_get_wtime() - started);  // (the smoothed share of this sweep)
+      finished.fetch_add(1, std::memory_order_release);
+    };
     auto finish_one = [&](std::size_t from, std::size_t to, bool scan) {
       for (std::size_t b = from; b < to; ++b) {
         BlockWork& bw = blocks_[b];
@@ -1129,10 +1154,7 @@ void DemSystem::sweep(const StateView& s, double h) {
         if (!ready) continue;
         if (std::atomic_ref<std::uint32_t>(bw.taken).exchange(generation, std::memory_order_acq_rel) == generation)
           continue;  // another thread took it first
-        const double started = omp_get_wtime();
-        finalize(b);
-        bw.seconds += 0.5 * (omp_get_wtime() - started);  // (the smoothed share of this sweep)
-        finished.fetch_add(1, std::memory_order_release);
+        finish(b, nullptr);
         return true;
       }
       return false;
@@ -1155,7 +1177,7 @@ void DemSystem::sweep(const StateView& s, double h) {
       for (std::size_t u = 1; b == nb && u < nt; ++u) b = take((t + u) % nt, false);
       if (b == nb) break;
       records_for(b);
-      sweep_block(b);
+      if (sweep_block(b)) finish(b, damping);
       while (finish_one(b, nb, false)) {}
     }
     std::size_t low = 0;
@@ -1190,10 +1212,11 @@ StateView DemSystem::view() const {
 
 void DemSystem::compute_forces(double h) { compute_forces(view(), h); }
 
-double DemSystem::compute_forces(double h, const BlockPass& after) {
+double DemSystem::compute_forces(double h, const BlockPass& after, bool keep_damping) {
   if (has_bonds()) throw std::logic_error("compute_forces(h, after): not with bonds (their forces come after the sweep)");
-  struct Reset { const BlockPass*& p; ~Reset() { p = nullptr; } } reset{after_};
+  struct Reset { const BlockPass*& p; bool& keep; ~Reset() { p = nullptr; keep = true; } } reset{after_, keep_damping_};
   after_ = &after;
+  keep_damping_ = keep_damping;
   compute_forces(view(), h);
   double total = 0;
   for (std::size_t b = 0, nb = (state_.size() + block_ - 1) / block_; b < nb; ++b) total += blocks_[b].after;

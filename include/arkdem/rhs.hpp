@@ -175,15 +175,20 @@ class DemSystem {
   void compute_forces(double h);
   // The same evaluation on another state (an RK stage); active flags and lists are the system's.
   void compute_forces(const StateView& s, double h);
-  // Forces of the current state, then `after(k0, k1)` on each block of block_size() particles as soon as its forces are
-  // final, inside the same parallel pass (velocity Verlet's closing half kick streams the block while it is in
-  // cache); returns the sum of after's values, block by block in order. Not with bonds (their forces come after
-  // the sweep).
+  // Forces of the current state, then `after(k0, k1, forces)` on each block of block_size() particles as soon as its
+  // forces are final, inside the same parallel pass (velocity Verlet's closing half kick streams the block while it
+  // is in cache); returns the sum of after's values, block by block in order. Not with bonds (their forces come
+  // after the sweep).
   // A pass may vouch for the finiteness of every active particle's state after it (`checked`: then the sweep's
   // own check of the block is skipped where `finite`, and finds the particle where not).
+  // `forces`: the block's forces (particle k0 + i at [i]). With keep_damping = false nothing reads this evaluation's
+  // damping forces and torques after the passes: a block finished by the thread that swept it, right after its
+  // sweep, keeps them in that thread's buffer (forces() then holds them only for the other blocks); the force and
+  // torque arrays are written as always (a begun velocity-Verlet step's settle reads them).
   struct BlockPassResult { double value = 0; bool checked = false, finite = true; };
-  using BlockPass = std::function<BlockPassResult(std::size_t, std::size_t)>;
-  double compute_forces(double h, const BlockPass& after);
+  struct BlockForces { const Vec3* force; const Vec3* torque; const Vec3* damping_force; const Vec3* damping_torque; };
+  using BlockPass = std::function<BlockPassResult(std::size_t, std::size_t, const BlockForces&)>;
+  double compute_forces(double h, const BlockPass& after, bool keep_damping = true);
   StateView view() const;
   // Committed tangential histories (aligned with pairs() and wall_pairs()).
   std::vector<Vec3>& pair_history() { return pair_hist_; }
@@ -296,6 +301,8 @@ class DemSystem {
   std::vector<std::vector<std::uint32_t>> thread_contacts_;
   std::vector<std::vector<std::uint32_t>> thread_walls_;  // per thread: the touching wall pairs of the block being swept
   std::vector<std::vector<Push>> thread_sums_;  // per thread: the sums of the block being swept, one per particle
+  // per thread: the damping forces and torques of the block it finishes right after its sweep (keep_damping_ false)
+  std::vector<std::vector<Vec3>> thread_damping_;
   std::vector<PositionRadius> position_radius_;  // the sweep's: what the vector compaction reads
   std::size_t contact_room_ = 0;  // candidates of the largest block
   std::vector<std::size_t> thread_split_;  // thread_blocks()
@@ -315,6 +322,7 @@ class DemSystem {
   std::size_t release_list_min_ = kReleaseListMin;
   int lane_limit_ = 0;
   const BlockPass* after_ = nullptr;  // during compute_forces(h, after) only
+  bool keep_damping_ = true;          // the same
   std::vector<std::uint32_t> user_id_;  // user number of each memory position (empty: the same)
   long reorder_every_ = 0;
   std::size_t reorders_ = 0;

@@ -13,6 +13,8 @@
 namespace arkdem {
 
 namespace {
+// The kick's arrays over the whole system (particle k at k), or from a force sweep's pass over particles [k0, k1):
+// shifted to the block (particle k0 + i at i) with its forces as the sweep passes them.
 KickArrays kick_arrays(DemSystem& sys) {
   State& s = sys.state();
   const ParticleProps& p = sys.props();
@@ -24,6 +26,13 @@ KickArrays kick_arrays(DemSystem& sys) {
           rot ? cd(f.damping_torque) : nullptr, p.inv_mass.data(), p.inv_inertia.data(), p.mass.data(),
           reinterpret_cast<const float*>(sys.positions_at_build().data()), s.active.data(),
           sys.scene().simulator.external_acceleration};
+}
+KickArrays kick_arrays(DemSystem& sys, std::size_t k0, const DemSystem::BlockForces& f) {
+  const KickArrays a = kick_arrays(sys);
+  const std::size_t q = 3 * k0;
+  auto cd = [](const Vec3* p) { return p ? &p->x : nullptr; };
+  return {a.x + q, a.v + q, a.w ? a.w + q : nullptr, cd(f.force), cd(f.torque), cd(f.damping_force),
+          cd(f.damping_torque), a.inv_mass + k0, a.inv_inertia ? a.inv_inertia + k0 : nullptr, a.mass + k0, a.x_build + q, a.active + k0, a.field};
 }
 
 // v += c F/m and w += c M/I for the active particles of [k0, k1), then with a drift x += drift v (integrators/kick.hpp).
@@ -97,14 +106,19 @@ void new_forces(DemSystem& sys, double dt, double max_d2, double closing_kick, d
   sys.apply_domain();
   sys.update_neighbors_with(max_d2);
   if (closing_kick > 0) {
-    const double work = sys.compute_forces(dt, [&sys, closing_kick, next_dt, opening](std::size_t k0, std::size_t k1) {
-      if (!opening) return DemSystem::BlockPassResult{kick_range(sys, closing_kick, 0.0, k0, k1)};
+    // The passes kick the block as the sweep hands it over (its own indices from 0). With the next step begun, the
+    // damping forces are read by this pass only (the next step's opening kick is in it; settle() reads the forces
+    // and torques alone): they need not be kept.
+    auto pass = [&sys, closing_kick, next_dt, opening](std::size_t k0, std::size_t k1, const DemSystem::BlockForces& f) {
+      const KickArrays a = kick_arrays(sys, k0, f);
+      if (!opening) return DemSystem::BlockPassResult{kick(a, closing_kick, 0.0, 0, k1 - k0).work};
       // both kicks in one pass: the numbers of the closing kick followed by each chunk's opening kick and drift; it
       // vouches for the finiteness of the new x and w (the sweep's check is then skipped)
-      const KickSums r = kick_twice(kick_arrays(sys), closing_kick, 0.5 * next_dt, next_dt, k0, k1, kSumChunk,
+      const KickSums r = kick_twice(a, closing_kick, 0.5 * next_dt, next_dt, 0, k1 - k0, kSumChunk,
                                     opening + 3 * (k0 / kSumChunk));
       return DemSystem::BlockPassResult{r.work, true, r.finite};
-    });
+    };
+    const double work = sys.compute_forces(dt, pass, opening == nullptr);
     sys.dissipated() += sys.forces().slip;
     sys.commit_history();
     sys.dissipated() -= 0.5 * closing_kick * work;

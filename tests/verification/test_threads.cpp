@@ -4,7 +4,11 @@
 #include <gtest/gtest.h>
 #include <omp.h>
 
+#include <algorithm>
 #include <cstring>
+#include <string>
+#include <utility>
+#include <vector>
 
 #include "arkdem/simulator.hpp"
 #include "support/scenes.hpp"
@@ -21,14 +25,18 @@ Scene frictional_walled_scene(long reorder_every) {
   return make_scene(j);
 }
 
-// split: the threads' starting block ranges (DemSystem::set_thread_blocks), empty for the balanced ones
-State run_with(int threads, long reorder_every = 0, bool release_lists = false, std::vector<std::size_t> split = {}) {
+// split: the threads' starting block ranges (DemSystem::set_thread_blocks), empty for the balanced ones; begun:
+// every step but the last two promised (velocity Verlet begins the next step inside each, and its damping forces
+// stay in the sweeping thread's buffer where that thread finishes the block: DemSystem::compute_forces)
+State run_with(int threads, long reorder_every = 0, bool release_lists = false, std::vector<std::size_t> split = {},
+               bool begun = false, double* dissipated = nullptr) {
   omp_set_num_threads(threads);
   Simulator s(frictional_walled_scene(reorder_every));
   if (release_lists) s.system().release_lists_from(0);
   s.system().set_thread_blocks(split);
   std::size_t most = 0;
   while (!s.finished()) {
+    if (begun) s.integrator().promise_next(s.steps_done() + 2 < s.total_steps() ? s.step_from(s.steps_done() + 1) : 0.0);
     EXPECT_FALSE(s.step());
     most = std::max(most, s.system().forces().touching);
   }
@@ -36,6 +44,7 @@ State run_with(int threads, long reorder_every = 0, bool release_lists = false, 
   EXPECT_GE(s.system().state().size(), 2 * s.system().block_size());  // two blocks: the parallel sweep and its cross-block queue run
   EXPECT_GT(s.system().rebuilds(), 1u);
   if (reorder_every) EXPECT_GT(s.system().reorders(), 1u);
+  if (dissipated) *dissipated = s.system().dissipated();
   return s.system().state();
 }
 
@@ -94,4 +103,67 @@ TEST(Threads, BlocksTakenFromAnotherThreadChangeNothing) {
     EXPECT_TRUE(same_bits(one.v, s->v));
     EXPECT_TRUE(same_bits(one.w, s->w));
   }
+}
+
+// The same with begun steps: a block finished by the thread that swept it, right after its sweep, keeps its damping
+// forces in that thread's buffer, the others have them in the force arrays; where the blocks go does not change
+// the trajectory, which is also the plain one-thread run's, nor the dissipated energy (the damping forces' work,
+// which the kicks sum: the velocities alone do not show a damping force gone missing).
+TEST(Threads, BegunStepsBitwiseIdenticalWhereverBlocksAreFinished) {
+  const int before = omp_get_max_threads();
+  const std::size_t nb = 4;  // (2 x 2048 particles in blocks of 1024: BlocksTakenFromAnotherThreadChangeNothing)
+  const std::vector<std::pair<int, std::vector<std::size_t>>> ways = {
+      {1, {}}, {2, {}}, {2, {0, 0, nb}}, {2, {0, nb, nb}}, {4, {0, 1, 2, 3, 4}}};
+  double e_one = 0;
+  const State one = run_with(1, 0, false, {}, false, &e_one);
+  for (const auto& [threads, split] : ways) {
+    double e = 0;
+    const State s = run_with(threads, 0, false, split, true, &e);
+    EXPECT_TRUE(same_bits(one.x, s.x)) << threads;
+    EXPECT_TRUE(same_bits(one.v, s.v)) << threads;
+    EXPECT_TRUE(same_bits(one.w, s.w)) << threads;
+    EXPECT_EQ(e_one, e) << threads;
+    EXPECT_GT(e, 0.0);
+  }
+  omp_set_num_threads(before);
+}
+
+// What a block pass is handed (DemSystem::BlockForces) is bitwise the forces a plain evaluation leaves in forces(),
+// damping ones included, whether the sweep keeps them (keep_damping) or not, on 1 and 2 threads and with the
+// blocks started by one thread only (some then finished from the arrays by the other).
+TEST(Threads, BlockPassSeesTheForcesOfAPlainEvaluation) {
+  const int before = omp_get_max_threads();
+  for (const auto& [threads, split] : {std::pair<int, std::vector<std::size_t>>{1, {}}, {2, {}}, {2, {0, 0, 4}}, {2, {0, 4, 4}}}) {
+    omp_set_num_threads(threads);
+    Simulator s(frictional_walled_scene(0));
+    for (int k = 0; k < 150; ++k) ASSERT_FALSE(s.step());
+    DemSystem& sys = s.system();
+    sys.set_thread_blocks(split);
+    const double h = s.step_size();
+    sys.compute_forces(h);
+    const ForceOutput plain = sys.forces();
+    ASSERT_GT(plain.touching, 1000u);
+    for (bool keep : {true, false}) {
+      const std::size_t n = sys.state().size();
+      std::vector<Vec3> f(n), t(n), fd(n), td(n);
+      std::vector<int> passes(n, 0);
+      sys.compute_forces(h, [&](std::size_t k0, std::size_t k1, const DemSystem::BlockForces& b) {
+        for (std::size_t k = k0; k < k1; ++k) {
+          f[k] = b.force[k - k0]; t[k] = b.torque[k - k0];
+          fd[k] = b.damping_force[k - k0]; td[k] = b.damping_torque[k - k0];
+          ++passes[k];
+        }
+        return DemSystem::BlockPassResult{};
+      }, keep);
+      const std::string where = std::to_string(threads) + " thread(s), keep " + std::to_string(keep);
+      EXPECT_EQ(std::count(passes.begin(), passes.end(), 1), static_cast<long>(n)) << where;
+      EXPECT_TRUE(same_bits(f, plain.force)) << where;
+      EXPECT_TRUE(same_bits(t, plain.torque)) << where;
+      EXPECT_TRUE(same_bits(fd, plain.damping_force)) << where;
+      EXPECT_TRUE(same_bits(td, plain.damping_torque)) << where;
+      EXPECT_TRUE(same_bits(sys.forces().force, plain.force)) << where;  // kept either way
+      EXPECT_TRUE(same_bits(sys.forces().torque, plain.torque)) << where;
+    }
+  }
+  omp_set_num_threads(before);
 }
