@@ -1,6 +1,7 @@
 #!/usr/bin/python3
 """Table and chart for liggghts_compare.sh: medians and ranges per (scene, threads, code), ratio arkdem/LIGGGHTS.
-usage: compare_report.py CSV CHART.png [BUILD LABEL]   (CSV columns: scene, threads, code, rep, steps, loop_s, contacts_per_particle)"""
+usage: compare_report.py CSV CHART.png [BUILD LABEL]   (CSV columns: scene, threads, code, rep, steps, loop_s,
+contacts_per_particle, and in tables from the twelfth session on steal_pct: the host's share of the run's CPU time)"""
 import csv
 import sys
 from collections import defaultdict
@@ -62,6 +63,29 @@ for scene in sorted({k[0] for k in runs}, key=lambda s: (s.startswith("dense"), 
         cells.append(f"{th} thread(s) {median(ratios):.2f} ({min(ratios):.2f}-{max(ratios):.2f})" if ratios else
                      f"{th} thread(s) -")
     print(f"{scene:>9}   " + "   ".join(cells))
+# The host's steal time (a virtual machine's CPUs ready to run while the host ran something else), per run: where
+# it is large the run is slowed by the host, not by its code. The medians per configuration, and the paired ratios
+# again from only the repetitions in which both codes' runs lost less than STEAL_MAX per cent.
+STEAL_MAX = 5.0
+steal = defaultdict(dict)
+for row in csv.DictReader(open(path)):
+    if row.get("steal_pct") not in (None, ""):
+        steal[(row["scene"], row["code"], int(row["threads"]))][row["rep"]] = float(row["steal_pct"])
+if steal:
+    print(f"host steal time per run, median % (range); paired ratios t(LIGGGHTS) / t(arkdem) from the repetitions "
+          f"in which both runs lost under {STEAL_MAX:.0f} %:")
+    for scene in sorted({k[0] for k in runs}, key=lambda s: (s.startswith("dense"), SIZES[s])):
+        cells = []
+        for th in sorted({k[2] for k in reps_of if k[0] == scene}):
+            sa, sl = steal.get((scene, "arkdem", th), {}), steal.get((scene, "liggghts", th), {})
+            if not sa or not sl:
+                continue
+            a, l = reps_of.get((scene, "arkdem", th), {}), reps_of.get((scene, "liggghts", th), {})
+            calm = [l[r] / a[r] for r in a if r in l and r in sa and r in sl and sa[r] < STEAL_MAX and sl[r] < STEAL_MAX]
+            st = lambda d: f"{median(d.values()):.0f} ({min(d.values()):.0f}-{max(d.values()):.0f})"
+            cells.append(f"{th} thr: steal arkdem {st(sa)} LIGGGHTS {st(sl)}; calm pairs " +
+                         (f"{median(calm):.2f} ({len(calm)} of {len(a)})" if calm else f"none of {len(a)}"))
+        print(f"{scene:>9}   " + "   ".join(cells))
 fig, ax = plt.subplots(figsize=(6.5, 4))
 for (code, th, kind), pts in sorted(series.items()):
     ax.plot([p[0] for p in pts], [p[1] for p in pts], ("o-" if code == "arkdem" else "s--") if kind == "dilute" else

@@ -32,7 +32,7 @@ label=$([ "$build" = native ] && echo "native build (-march=native)" || echo "po
 mkdir -p out/performance
 stem=out/performance/liggghts_compare${ARKDEM_BENCH_TAG:+_$ARKDEM_BENCH_TAG}
 csv=$stem.csv
-echo "scene,threads,code,rep,steps,loop_s,contacts_per_particle" > "$csv"
+echo "scene,threads,code,rep,steps,loop_s,contacts_per_particle,steal_pct" > "$csv"
 tmp=$(mktemp -d)
 trap 'rm -rf "$tmp"' EXIT
 # the contact kernel's width on this machine (a portable build runs 4-lane AVX2 or 8-lane AVX-512 code where the
@@ -42,6 +42,14 @@ lanes=$("$exe" run "$tmp/probe.json" -o "$tmp/probe.h5" | sed -n 's/.*contact ke
 label="$label, contact kernel of $lanes lanes"
 echo "arkdem: $exe, $label"
 source studies/performance/common.sh
+# The host's share of the time over a run (a virtual machine's steal time: its CPUs were ready but the host ran
+# something else): stolen / (stolen + busy) jiffies of /proc/stat between two marks, in per cent. This machine's
+# speed moves by up to 2.5x within minutes, and the steal time is where it shows.
+cpu_mark() { awk '/^cpu /{print $2 + $3 + $4 + $7 + $8, $9}' /proc/stat; }
+steal_since() {  # steal_since "BUSY0 STEAL0"
+  local b0 s0 b1 s1; read -r b0 s0 <<<"$1"; read -r b1 s1 <<<"$(cpu_mark)"
+  awk -v b="$((b1 - b0))" -v s="$((s1 - s0))" 'BEGIN {printf "%.1f", (b + s > 0) ? 100 * s / (b + s) : 0}'
+}
 for size in "${sizes[@]}"; do
   read -r nx ny nz <<<"$(dims "$size")"
   n=$((nx * ny * nz))
@@ -60,16 +68,20 @@ for size in "${sizes[@]}"; do
   # one and two threads alternated within each repetition: the speed-up pairs runs minutes apart at most
   for rep in $(seq "$reps"); do
     for th in 1 2; do
+      mark=$(cpu_mark)
       out=$("$exe" run "$tmp/s.json" -o "$tmp/r.h5" --overwrite --threads "$th")
+      st=$(steal_since "$mark")
       t=$(sed -n 's/.*loop wall time: \([0-9.]*\) s.*/\1/p' <<<"$out")
       c=$(sed -n 's/.*(\([0-9.]*\) particle contacts per particle).*/\1/p' <<<"$out")
-      echo "$size,$th,arkdem,$rep,$steps,$t,$c" >> "$csv"
+      echo "$size,$th,arkdem,$rep,$steps,$t,$c,$st" >> "$csv"
       if [ "$th" = 1 ]; then run=(liggghts); else run=(mpirun --oversubscribe -np "$th" liggghts); fi
+      mark=$(cpu_mark)
       log=$("${run[@]}" -in "$deck" -var nx "$nx" -var ny "$ny" -var nz "$nz" -var steps "$steps" "${extra[@]}" \
               -log none -echo none 2>&1)
+      st=$(steal_since "$mark")
       t=$(sed -n 's/^Loop time of \([0-9.e+-]*\) on.*/\1/p' <<<"$log")
       c=$(awk -v n="$n" '$1 == '"$steps"' && NF == 4 {printf "%.4f", $4 / n}' <<<"$log")
-      echo "$size,$th,liggghts,$rep,$steps,$t,$c" >> "$csv"
+      echo "$size,$th,liggghts,$rep,$steps,$t,$c,$st" >> "$csv"
     done
   done
 done
