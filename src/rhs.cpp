@@ -1110,8 +1110,9 @@ void DemSystem::sweep(const StateView& s, double h) {
       for (std::size_t a = bw.first_source; a < b && own; ++a)
         own = std::atomic_ref<std::uint32_t>(blocks_[a].swept).load(std::memory_order_acquire) == generation;
       // The block's sums into the force arrays, its damping ones into the buffer where it is finished here (the
-      // pushes queued for its particles are added when it is finished). 1e4 lattice, one thread: the damping
-      // arrays' stores missed the caches (the arrays of 1e4 particles do not stay in L2 from one step to the next).
+      // pushes queued for its particles are added when it is finished): 48 of the 96 bytes a particle that the flush
+      // stores into arrays which, at 1e4 particles, do not stay in L2 from one step to the next (the gain on the 1e4
+      // lattice was below this machine's noise: docs/performance.md, twelfth session).
       Vec3* const fd = own ? damping : &o.damping_force[k0];
       Vec3* const td = own ? damping + block_ : Rot ? &o.damping_torque[k0] : nullptr;
       if (avx2) {
@@ -1134,15 +1135,16 @@ void DemSystem::sweep(const StateView& s, double h) {
       std::atomic_ref<std::uint32_t>(bw.swept).store(generation, std::memory_order_release);
       return own;
     };
-    // Finishes the first block in [from, to) that is ready (swept, and so is every block pushing into it) and not
-    // taken by another thread; whether there was one. `scan`: up to `to`, or only while a block's sources reach back
-    // to `from` (the blocks that sweeping block `from` may have made ready).
+    // Finishes block b (taken by this thread), its damping forces where finalize() says.
     auto finish = [&](std::size_t b, Vec3* damping_of_b) {
       const double started = omp_get_wtime();
       finalize(b, damping_of_b);
       blocks_[b].seconds += 0.5 * (omp_get_wtime() - started);  // (the smoothed share of this sweep)
       finished.fetch_add(1, std::memory_order_release);
     };
+    // Finishes the first block in [from, to) that is ready (swept, and so is every block pushing into it) and not
+    // taken by another thread; whether there was one. `scan`: up to `to`, or only while a block's sources reach back
+    // to `from` (the blocks that sweeping block `from` may have made ready).
     auto finish_one = [&](std::size_t from, std::size_t to, bool scan) {
       for (std::size_t b = from; b < to; ++b) {
         BlockWork& bw = blocks_[b];

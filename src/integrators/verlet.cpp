@@ -32,7 +32,8 @@ KickArrays kick_arrays(DemSystem& sys, std::size_t k0, const DemSystem::BlockFor
   const std::size_t q = 3 * k0;
   auto cd = [](const Vec3* p) { return p ? &p->x : nullptr; };
   return {a.x + q, a.v + q, a.w ? a.w + q : nullptr, cd(f.force), cd(f.torque), cd(f.damping_force),
-          cd(f.damping_torque), a.inv_mass + k0, a.inv_inertia ? a.inv_inertia + k0 : nullptr, a.mass + k0, a.x_build + q, a.active + k0, a.field};
+          cd(f.damping_torque), a.inv_mass + k0, a.inv_inertia ? a.inv_inertia + k0 : nullptr, a.mass + k0,
+          a.x_build + q, a.active + k0, a.field};
 }
 
 // v += c F/m and w += c M/I for the active particles of [k0, k1), then with a drift x += drift v (integrators/kick.hpp).
