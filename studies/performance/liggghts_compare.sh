@@ -44,7 +44,7 @@ echo "arkdem: $exe, $label"
 source studies/performance/common.sh
 # The host's share of the time over a run (a virtual machine's steal time: its CPUs were ready but the host ran
 # something else): stolen / (stolen + busy) jiffies of /proc/stat between two marks, in per cent. This machine's
-# speed moves by up to 2.5x within minutes, and the steal time is where it shows.
+# speed moves by up to 2.5x within minutes; part of that shows as steal time, not all (docs/performance.md).
 cpu_mark() { awk '/^cpu /{print $2 + $3 + $4 + $7 + $8, $9}' /proc/stat; }
 steal_since() {  # steal_since "BUSY0 STEAL0"
   local b0 s0 b1 s1; read -r b0 s0 <<<"$1"; read -r b1 s1 <<<"$(cpu_mark)"

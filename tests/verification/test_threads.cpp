@@ -130,10 +130,12 @@ TEST(Threads, BegunStepsBitwiseIdenticalWhereverBlocksAreFinished) {
 
 // What a block pass is handed (DemSystem::BlockForces) is bitwise the forces a plain evaluation leaves in forces(),
 // damping ones included, whether the sweep keeps them (keep_damping) or not, on 1 and 2 threads and with the
-// blocks started by one thread only (some then finished from the arrays by the other).
+// blocks started by one thread only (the other takes blocks from the back, which may then wait for their sources
+// and be finished from the arrays).
 TEST(Threads, BlockPassSeesTheForcesOfAPlainEvaluation) {
   const int before = omp_get_max_threads();
-  for (const auto& [threads, split] : {std::pair<int, std::vector<std::size_t>>{1, {}}, {2, {}}, {2, {0, 0, 4}}, {2, {0, 4, 4}}}) {
+  const std::vector<std::pair<int, std::vector<std::size_t>>> ways = {{1, {}}, {2, {}}, {2, {0, 0, 4}}, {2, {0, 4, 4}}};
+  for (const auto& [threads, split] : ways) {
     omp_set_num_threads(threads);
     Simulator s(frictional_walled_scene(0));
     for (int k = 0; k < 150; ++k) ASSERT_FALSE(s.step());
