@@ -343,7 +343,9 @@ struct ContactTotals {
   }
 };
 
-// add() for contacts c0 .. c0 + m - 1 (c0 a multiple of 8) from a chunk's result and gather columns, eight at a time.
+// add() for contacts c0 .. c0 + m - 1 (c0 a multiple of 8) from a chunk's result and gather columns, eight at a time
+// (Energy = false: the energies' rows were not written; their sums stay 0).
+template <bool Energy>
 [[gnu::target("avx512f,avx512dq,avx512vl")]] void add_totals8(ContactTotals& t, std::uint32_t c0, int m,
                                                             const Results& res, const Columns& col) {
   __m512d e = _mm512_load_pd(t.elastic), sl = _mm512_load_pd(t.slip), sp = _mm512_load_pd(t.slip_power);
@@ -353,9 +355,11 @@ struct ContactTotals {
   std::size_t shortened = 0;
   for (int g = 0; g < m; g += 8) {
     const __mmask8 in = m - g >= 8 ? 0xFF : static_cast<__mmask8>((1u << (m - g)) - 1);
-    e = _mm512_mask_add_pd(e, in, e, _mm512_load_pd(&res[EN][g]));
-    sl = _mm512_mask_add_pd(sl, in, sl, _mm512_load_pd(&res[SL][g]));
-    sp = _mm512_mask_add_pd(sp, in, sp, _mm512_load_pd(&res[SP][g]));
+    if constexpr (Energy) {
+      e = _mm512_mask_add_pd(e, in, e, _mm512_load_pd(&res[EN][g]));
+      sl = _mm512_mask_add_pd(sl, in, sl, _mm512_load_pd(&res[SL][g]));
+      sp = _mm512_mask_add_pd(sp, in, sp, _mm512_load_pd(&res[SP][g]));
+    }
     shortened += static_cast<std::size_t>(
         __builtin_popcount(_mm512_mask_cmp_pd_mask(in, _mm512_load_pd(&res[SH][g]), _mm512_setzero_pd(), _CMP_NEQ_UQ)));
     // std::min(r_i, r_j): r_j < r_i ? r_j : r_i
@@ -374,7 +378,10 @@ struct ContactTotals {
 
 // Wall = true: wall contacts through the same kernels, columns DX (the wall's normal), RI (the centre's distance
 // from the plane), RJ (radius), MI (mass), VI, WI, XI; TI and TDI are the torques on the particle.
-template <class Law, bool Rot, PackType P, bool Wall>
+// Energy = false (a scene without the energy balance): the rows of the damping forces and torques and of the
+// energies (FD, TDI, TDJ, EN, SL, SP) are not written, and what only they need is not computed (the law is inlined:
+// its unused results are dead code); the forces, torques and histories are the same numbers.
+template <class Law, bool Rot, PackType P, bool Wall, bool Energy>
 ARKDEM_INLINE void evaluate_columns(const PairParams& pp, const Columns& col, Results& res, int count,
                                   double h) {
   for (int q = 0; q < count; q += lanes_of<P>) {
@@ -389,38 +396,39 @@ ARKDEM_INLINE void evaluate_columns(const PairParams& pp, const Columns& col, Re
     const ContactResultT<P> r = evaluate_contact<Law, Rot>(pp, g, in3(XI), h);
     auto out = [&res, q](int k, const P& a) { std::memcpy(&res[k][q], &a, sizeof a); };
     auto out3 = [&out](int k, const Vec3T<P>& a) { out(k, a.x); out(k + 1, a.y); out(k + 2, a.z); };
-    out3(F, r.force); out3(HI, r.history); out(FN, r.f_normal); out(EN, r.energy); out3(FD, r.damping_force);
-    out(SL, r.slip_loss); out(SP, r.slip_power); out(SH, select(r.shortened, splat<P>(1.0), P{}));
+    out3(F, r.force); out3(HI, r.history); out(FN, r.f_normal); out(SH, select(r.shortened, splat<P>(1.0), P{}));
+    if constexpr (Energy) { out(EN, r.energy); out3(FD, r.damping_force); out(SL, r.slip_loss); out(SP, r.slip_power); }
     out3(NN, g.n); out3(VT, g.v_t);
     out(OV, g.overlap);
     if constexpr (Rot) {
-      out3(TI, r.torque_i); out3(TDI, r.damping_torque_i);
-      if constexpr (!Wall) { out3(TJ, r.torque_j); out3(TDJ, r.damping_torque_j); }
+      out3(TI, r.torque_i);
+      if constexpr (Energy) out3(TDI, r.damping_torque_i);
+      if constexpr (!Wall) { out3(TJ, r.torque_j); if constexpr (Energy) out3(TDJ, r.damping_torque_j); }
     }
   }
 }
 
 // The build's own width (SSE2 pairs on a portable build), and four lanes in an AVX2 function that a portable build
 // calls when the processor has AVX2 (the same results: lanes compute what the scalar code computes).
-template <class Law, bool Rot, bool Wall>
+template <class Law, bool Rot, bool Wall, bool Energy>
 void columns_native(const PairParams& pp, const Columns& col, Results& res, int count, double h) {
-  evaluate_columns<Law, Rot, NativePack, Wall>(pp, col, res, count, h);
+  evaluate_columns<Law, Rot, NativePack, Wall, Energy>(pp, col, res, count, h);
 }
 // `flatten` inlines every call into it, so that no pack crosses a call between this AVX2 function and the
 // default-target code of the law templates: a 32-byte vector argument is passed differently with and without AVX
 // (an -O2 sanitizer build, which left pair_geometry and tangential_force out of line, computed garbage).
-template <class Law, bool Rot, bool Wall>
+template <class Law, bool Rot, bool Wall, bool Energy>
 [[gnu::target("avx2"), gnu::flatten]] void columns_avx2(const PairParams& pp, const Columns& col, Results& res,
                                                          int count, double h) {
-  evaluate_columns<Law, Rot, Pack4, Wall>(pp, col, res, count, h);
+  evaluate_columns<Law, Rot, Pack4, Wall, Energy>(pp, col, res, count, h);
 }
 // Eight lanes in one AVX-512 register (and 32 registers instead of 16: the 4-lane kernel spills). With DQ and VL: a
 // comparison's mask register becomes a vector of lanes (vpmovm2q) in one instruction; with AVX-512F alone GCC
 // compared lane by lane in scalar code.
-template <class Law, bool Rot, bool Wall>
+template <class Law, bool Rot, bool Wall, bool Energy>
 [[gnu::target("avx512f,avx512dq,avx512vl"), gnu::flatten]] void columns_avx512(const PairParams& pp, const Columns& col, Results& res,
                                                              int count, double h) {
-  evaluate_columns<Law, Rot, Pack8, Wall>(pp, col, res, count, h);
+  evaluate_columns<Law, Rot, Pack8, Wall, Energy>(pp, col, res, count, h);
 }
 // Whether this build can dispatch to the 4-lane AVX2 or 8-lane AVX-512 kernel on this processor: only where it is
 // wider than the build's own width, and not without optimisation (no inlining at -O0, so `flatten` could not keep
@@ -452,10 +460,14 @@ int lanes_within(int limit) {
     if (can_dispatch(w) && (limit <= 0 || w <= limit)) lanes = w;
   return lanes;
 }
+template <class Law, bool Rot, bool Wall, bool Energy>
+auto columns_with(int lanes) {
+  if (lanes == lanes_of<NativePack>) return &columns_native<Law, Rot, Wall, Energy>;
+  return lanes == 8 ? &columns_avx512<Law, Rot, Wall, Energy> : &columns_avx2<Law, Rot, Wall, Energy>;
+}
 template <class Law, bool Rot, bool Wall = false>
-auto columns_for(int lanes) {
-  if (lanes == lanes_of<NativePack>) return &columns_native<Law, Rot, Wall>;
-  return lanes == 8 ? &columns_avx512<Law, Rot, Wall> : &columns_avx2<Law, Rot, Wall>;
+auto columns_for(int lanes, bool energy) {
+  return energy ? columns_with<Law, Rot, Wall, true>(lanes) : columns_with<Law, Rot, Wall, false>(lanes);
 }
 
 // What the columns of a chunk of contacts are gathered from.
@@ -521,18 +533,21 @@ inline void add_to(Push& a, const Push& c) {
   a.f += c.f; a.fd += c.fd;
   if constexpr (Rot) { a.t += c.t; a.td += c.td; }
 }
-// What contact c of the result columns pushes on particle i and on particle j.
-template <bool Rot>
+// What contact c of the result columns pushes on particle i and on particle j (Energy = false: no damping parts,
+// their rows were not written).
+template <bool Rot, bool Energy = true>
 inline Push push_on_i(const Results& res, int c) {
   auto R3 = [&res, c](int k) { return Vec3{res[k][c], res[k + 1][c], res[k + 2][c]}; };
-  if constexpr (Rot) return {R3(F), R3(FD), R3(TI), R3(TDI)};
-  else return {R3(F), R3(FD), {}, {}};
+  const Vec3 fd = Energy ? R3(FD) : Vec3{};
+  if constexpr (Rot) return {R3(F), fd, R3(TI), Energy ? R3(TDI) : Vec3{}};
+  else return {R3(F), fd, {}, {}};
 }
-template <bool Rot>
+template <bool Rot, bool Energy = true>
 inline Push push_on_j(const Results& res, int c) {
   auto R3 = [&res, c](int k) { return Vec3{res[k][c], res[k + 1][c], res[k + 2][c]}; };
-  if constexpr (Rot) return {-R3(F), -R3(FD), R3(TJ), R3(TDJ)};
-  else return {-R3(F), -R3(FD), {}, {}};
+  const Vec3 fd = Energy ? -R3(FD) : Vec3{};
+  if constexpr (Rot) return {-R3(F), fd, R3(TJ), Energy ? R3(TDJ) : Vec3{}};
+  else return {-R3(F), fd, {}, {}};
 }
 // The same from one contact's result (the reference loop, walls).
 inline Push push_on_i(const ContactResult& r) { return {r.force, r.damping_force, r.torque_i, r.damping_torque_i}; }
@@ -551,15 +566,15 @@ struct PushTargets {
   std::uint32_t candidates_end;   // the block's last candidate + 1; 0 where the compaction zeroed no histories
 };
 // Contacts [c0, m) of the result columns, in contact order; returns the queue's new length.
-template <bool Rot>
+template <bool Rot, bool Energy>
 std::size_t push_plain(const Results& res, int c0, int m, const PushTargets& t, std::size_t queued) {
   for (int c = c0; c < m; ++c) {
     const std::uint32_t p = t.contacts[c];
     t.history[p] = {res[HI][c], res[HI + 1][c], res[HI + 2][c]};
-    add_to<Rot>(t.sums[t.first[p] - t.k0], push_on_i<Rot>(res, c));
+    add_to<Rot>(t.sums[t.first[p] - t.k0], push_on_i<Rot, Energy>(res, c));
     const std::uint32_t j = t.second[p];
-    if (j < t.k1) add_to<Rot>(t.sums[j - t.k0], push_on_j<Rot>(res, c));
-    else { t.queue[queued] = push_on_j<Rot>(res, c); t.queue_to[queued++] = j; }
+    if (j < t.k1) add_to<Rot>(t.sums[j - t.k0], push_on_j<Rot, Energy>(res, c));
+    else { t.queue[queued] = push_on_j<Rot, Energy>(res, c); t.queue_to[queued++] = j; }
   }
   return queued;
 }
@@ -569,7 +584,8 @@ std::size_t push_plain(const Results& res, int c0, int m, const PushTargets& t, 
 // version over 96-byte sums was no faster than the scalar loop, its time on the loads of the sums: probably a load
 // from a just-made line-crossing store, the next contact of the same particle, is not forwarded). Every number is
 // added as in push_plain (the same IEEE additions, element by element, in contact order; negation is exact), so the
-// sums are bitwise its sums.
+// sums are bitwise its sums. Energy = false: the damping parts are zeros (their rows were not written), so the
+// sums' damping parts stay +0.
 ARKDEM_INLINE Pack4 load4(const double* p) { Pack4 a; std::memcpy(&a, p, sizeof a); return a; }
 ARKDEM_INLINE void store4(double* p, const Pack4& a) { std::memcpy(p, &a, sizeof a); }
 // rows r[0..3] of four columns each -> r[l] = column l
@@ -579,7 +595,7 @@ ARKDEM_INLINE void transpose4x4(Pack4 (&r)[4]) {
   r[0] = __builtin_shufflevector(t0, t2, 0, 1, 4, 5); r[2] = __builtin_shufflevector(t0, t2, 2, 3, 6, 7);
   r[1] = __builtin_shufflevector(t1, t3, 0, 1, 4, 5); r[3] = __builtin_shufflevector(t1, t3, 2, 3, 6, 7);
 }
-template <bool Rot>
+template <bool Rot, bool Energy>
 [[gnu::target("avx2"), gnu::flatten]] std::size_t push_avx2(const Results& res, int m, const PushTargets& t,
                                                           std::size_t queued) {
   const std::uint32_t* __restrict ct = t.contacts;
@@ -596,15 +612,16 @@ template <bool Rot>
     auto row = [&res, c](int k) { return load4(&res[k][c]); };
     const Pack4 zero{};
     // a push's numbers in order: f (3), fd (3), t (3), td (3); on j: -f, -fd, t_j, td_j
-    Pack4 i0[4] = {row(F), row(F + 1), row(F + 2), row(FD)};
-    Pack4 i1[4] = {row(FD + 1), row(FD + 2), Rot ? row(TI) : zero, Rot ? row(TI + 1) : zero};
+    auto damping = [&row, zero](int k) { return Energy ? row(k) : zero; };
+    Pack4 i0[4] = {row(F), row(F + 1), row(F + 2), damping(FD)};
+    Pack4 i1[4] = {damping(FD + 1), damping(FD + 2), Rot ? row(TI) : zero, Rot ? row(TI + 1) : zero};
     Pack4 j1[4] = {-i1[0], -i1[1], Rot ? row(TJ) : zero, Rot ? row(TJ + 1) : zero};
     Pack4 i2[4] = {}, j2[4] = {};
     Pack4 hist[4] = {row(HI), row(HI + 1), row(HI + 2), zero};
     transpose4x4(i0); transpose4x4(i1); transpose4x4(j1); transpose4x4(hist);
     if constexpr (Rot) {
-      i2[0] = row(TI + 2); i2[1] = row(TDI); i2[2] = row(TDI + 1); i2[3] = row(TDI + 2);
-      j2[0] = row(TJ + 2); j2[1] = row(TDJ); j2[2] = row(TDJ + 1); j2[3] = row(TDJ + 2);
+      i2[0] = row(TI + 2); i2[1] = damping(TDI); i2[2] = damping(TDI + 1); i2[3] = damping(TDI + 2);
+      j2[0] = row(TJ + 2); j2[1] = damping(TDJ); j2[2] = damping(TDJ + 1); j2[3] = damping(TDJ + 2);
       transpose4x4(i2); transpose4x4(j2);
     }
 #pragma GCC unroll 4
@@ -634,11 +651,18 @@ template <bool Rot>
       }
     }
   }
-  return push_plain<Rot>(res, c, m, t, queued);
+  return push_plain<Rot, Energy>(res, c, m, t, queued);
 }
-// The pushes' loop for a kernel width: the AVX2 one wherever the kernel runs a dispatched width (4 or 8 lanes).
+// The pushes' loop for a kernel width: the AVX2 one wherever the kernel runs a dispatched width (4 or 8 lanes),
+// else the plain one.
+template <bool Rot, bool Energy>
+std::size_t push_all(const Results& res, int m, const PushTargets& t, std::size_t queued) {
+  return push_plain<Rot, Energy>(res, 0, m, t, queued);
+}
+template <bool Rot, bool Energy>
+auto pushes_with(int lanes) { return lanes >= 4 && can_dispatch(lanes) ? &push_avx2<Rot, Energy> : &push_all<Rot, Energy>; }
 template <bool Rot>
-auto pushes_for(int lanes) { return lanes >= 4 && can_dispatch(lanes) ? &push_avx2<Rot> : nullptr; }
+auto pushes_for(int lanes, bool energy) { return energy ? pushes_with<Rot, true>(lanes) : pushes_with<Rot, false>(lanes); }
 
 // The sweep's passes over a block's particles in AVX2 (the same numbers as their plain loops: copies, and the
 // field's force m g with the same multiplications): a Push is three aligned 4-lane rows (f.x f.y f.z fd.x |
@@ -846,6 +870,9 @@ void DemSystem::sweep(const StateView& s, double h) {
     bw.nonfinite = bad;
   };
   const bool fast_compaction = !reference_kernel_;  // the reference kernel takes the plain compaction loop
+  // Without the energy balance the vector paths skip the damping forces' and energies' rows (energies() reports
+  // NaN for what they would book; the plain paths compute them anyway, unused).
+  const bool energy = scene_.simulator.energy_balance;
   const bool avx2 = avx2_dispatch() && !reference_kernel_;  // the per-particle passes' AVX2 loops (the plain ones: reference)
   position_radius_.resize(n);
   const CompactInput compact_in{first, second, x, rad, act, position_radius_.data(), bonded, box_};
@@ -963,8 +990,8 @@ void DemSystem::sweep(const StateView& s, double h) {
         alignas(64) Columns col;
         alignas(64) Results res;
         const int lanes = lanes_within(lane_limit_);
-        auto columns = columns_for<Law, Rot>(lanes);
-        auto pushes = pushes_for<Rot>(lanes);
+        auto columns = columns_for<Law, Rot>(lanes, energy);
+        auto pushes = pushes_for<Rot>(lanes, energy);
         const GatherSource gather_source{first, second, position_radius_.data(), v, Rot ? w : nullptr, s.pair_hist, mass, box_};
         for (std::uint32_t c0 = 0; c0 < nc; c0 += kChunk) {
           const int m = static_cast<int>(std::min<std::uint32_t>(kChunk, nc - c0));
@@ -982,9 +1009,13 @@ void DemSystem::sweep(const StateView& s, double h) {
             if constexpr (Rot) for (int k = 0; k < 3; ++k) { col[WI + k][c] = w[i][k]; col[WJ + k][c] = w[j][k]; }
           }
           columns(pp0, col, res, mp, h);
-          if (lanes == 8) add_totals8(totals, c0, m, res, col);
-          else for (int c = 0; c < m; ++c)
-            totals.add(c0 + c, res[EN][c], res[SL][c], res[SP][c], res[SH][c] != 0, res[OV][c], col[RI][c], col[RJ][c]);
+          if (lanes == 8) {
+            if (energy) add_totals8<true>(totals, c0, m, res, col); else add_totals8<false>(totals, c0, m, res, col);
+          } else {
+            for (int c = 0; c < m; ++c)
+              totals.add(c0 + c, energy ? res[EN][c] : 0.0, energy ? res[SL][c] : 0.0, energy ? res[SP][c] : 0.0,
+                         res[SH][c] != 0, res[OV][c], col[RI][c], col[RJ][c]);
+          }
           if (hist_rate || want_forces)
             for (int c = 0; c < m; ++c) {
               auto R3 = [&res, c](int k) { return Vec3{res[k][c], res[k + 1][c], res[k + 2][c]}; };
@@ -994,7 +1025,7 @@ void DemSystem::sweep(const StateView& s, double h) {
           queue_room(static_cast<std::size_t>(m));
           const PushTargets targets{ct + c0, first, second, sums, static_cast<std::uint32_t>(k0), static_cast<std::uint32_t>(k1),
                                     bw.push.data(), bw.push_to.data(), o.pair_history.data(), history_ ? p1 : 0};
-          queued = pushes ? pushes(res, m, targets, queued) : push_plain<Rot>(res, 0, m, targets, queued);
+          queued = pushes(res, m, targets, queued);
         }
       }
       if (!vectorised) {
@@ -1053,7 +1084,7 @@ void DemSystem::sweep(const StateView& s, double h) {
         alignas(64) Columns col;
         alignas(64) Results res;
         const int lanes = lanes_within(lane_limit_);
-        auto columns = columns_for<Law, Rot, true>(lanes);
+        auto columns = columns_for<Law, Rot, true>(lanes, energy);
         for (std::uint32_t c0 = 0; c0 < nw; c0 += kChunk) {
           const int m = static_cast<int>(std::min<std::uint32_t>(kChunk, nw - c0));
           const int mp = (m + 7) / 8 * 8;
@@ -1075,10 +1106,10 @@ void DemSystem::sweep(const StateView& s, double h) {
             if (hist_rate) o.wall_rate[q] = R3(VT);
             if (want_forces) { o.wall_fn[q] = res[FN][c]; o.wall_ft[q] = std::sqrt(norm2(R3(F) - res[FN][c] * R3(NN))); }
             shortened += res[SH][c] != 0;
-            elastic += res[EN][c]; slip += res[SL][c]; slip_power += res[SP][c];
+            if (energy) { elastic += res[EN][c]; slip += res[SL][c]; slip_power += res[SP][c]; }
             const double ratio = res[OV][c] / rad[i];
             if (ratio > overlap_ratio) { overlap_ratio = ratio; overlap_particle = i; }
-            add_to<Rot>(sums[i - k0], push_on_i<Rot>(res, c));
+            add_to<Rot>(sums[i - k0], energy ? push_on_i<Rot, true>(res, c) : push_on_i<Rot, false>(res, c));
           }
         }
       }
@@ -1399,6 +1430,7 @@ Energies DemSystem::energies() const {
   }
   e.elastic = out_.elastic;
   e.elastic_bond = out_.elastic_bond;
+  if (!scene_.simulator.energy_balance) e.elastic = e.dissipated = std::numeric_limits<double>::quiet_NaN();
   e.released_by_breakage = released_;
   e.removed = removed_;
   return e;

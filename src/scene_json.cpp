@@ -563,9 +563,11 @@ struct Parser {
   void simulator(const Node& root, const std::string& integrator_override) {
     const Node s = root["simulator"];
     s.object({"simulation_step", "saving_step", "end_time", "external_acceleration", "simulation_domain",
-              "save_collisions", "collisions_window", "integrator", "instability", "lock_rotation"});
+              "save_collisions", "collisions_window", "integrator", "instability", "lock_rotation",
+              "energy_balance"});
     SimulatorSettings& st = scene.simulator;
     st.lock_rotation = s.has("lock_rotation") && s["lock_rotation"].boolean();
+    st.energy_balance = !s.has("energy_balance") || s["energy_balance"].boolean();
     const Node step = s["simulation_step"];
     if (step.raw().is_object()) {
       step.object({"fraction_of_recommended"});
@@ -623,7 +625,10 @@ struct Parser {
         if (f > 1) in["max_overlap_fraction"].fail("must be in (0, 1], got " + fmt(f));
         st.instability.max_overlap_fraction = f;
       }
-      if (in.has("energy_growth")) st.instability.energy_growth = in["energy_growth"].positive();
+      if (in.has("energy_growth")) {
+        if (!st.energy_balance) in["energy_growth"].fail("needs the energy balance (\"energy_balance\": true in simulator)");
+        st.instability.energy_growth = in["energy_growth"].positive();
+      }
     }
   }
 

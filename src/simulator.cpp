@@ -140,6 +140,7 @@ std::optional<Instability> Simulator::step() {
 }
 
 std::optional<Instability> Simulator::check_energy() const {
+  if (!sys_.scene().simulator.energy_balance) return std::nullopt;  // nothing booked to check
   const Energies e = sys_.energies();
   const double e0 = sys_.initial_energy();
   const double ref = std::max(e0 + std::fabs(e.external_work) + e.dissipated, 1e-300);

@@ -128,8 +128,12 @@ int execute(arkdem::Simulator& sim, arkdem::ResultWriter& writer, const std::str
                 sys.forces().touching, 2.0 * sys.forces().touching_pairs / std::max<std::size_t>(1, active),
                 static_cast<unsigned long long>(r.neighbor_rebuilds), static_cast<unsigned long long>(r.rhs_evaluations),
                 static_cast<unsigned long long>(r.rejected_steps));
-    std::printf("energy [J]: kinetic %.6e  rotational %.6e  elastic %.6e  dissipated %.6e  external work %.6e\n",
-                e.kinetic_translational, e.kinetic_rotational, e.elastic, e.dissipated, e.external_work);
+    if (sys.scene().simulator.energy_balance)
+      std::printf("energy [J]: kinetic %.6e  rotational %.6e  elastic %.6e  dissipated %.6e  external work %.6e\n",
+                  e.kinetic_translational, e.kinetic_rotational, e.elastic, e.dissipated, e.external_work);
+    else
+      std::printf("energy [J]: kinetic %.6e  rotational %.6e  external work %.6e  (elastic and dissipated not booked:"
+                  " energy_balance false)\n", e.kinetic_translational, e.kinetic_rotational, e.external_work);
     if (sim.collisions())
       std::printf("collisions recorded: %llu (%llu rows)\n", static_cast<unsigned long long>(sim.collisions()->recorded()),
                   static_cast<unsigned long long>(writer.collision_rows()));

@@ -102,6 +102,10 @@ struct SimulatorSettings {
   std::optional<long> reorder_every;
   InstabilityLimits instability;
   bool lock_rotation = false;  // particles never turn (tangential springs still act): translation-only studies
+  // Whether the run books the elastic and dissipated energies (the energy balance, and with it the energy-growth
+  // check). Off: those two are not computed (reported as NaN), the trajectory is bitwise the same, and the contact
+  // pipeline skips the damping forces' and energies' bookkeeping (docs/scene-format.md).
+  bool energy_balance = true;
 };
 
 struct Scene {

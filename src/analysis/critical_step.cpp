@@ -16,6 +16,7 @@ StepTrial try_step(const Scene& scene, const std::string& method, double dt, dou
   s.simulator.step_fraction_of_recommended.reset();
   s.simulator.end_time = horizon;
   s.simulator.saving_step = horizon;
+  s.simulator.energy_balance = true;  // its instability criterion is the energy balance
   StepTrial t;
   t.dt = dt;
   Simulator sim(std::move(s));

@@ -9,8 +9,8 @@
 namespace arkdem {
 
 namespace {
-// The plain loop: one particle at a time.
-template <bool Rot, bool Drift>
+// The plain loop: one particle at a time. Work = false (no damping forces: a.fd and a.td null): no work summed.
+template <bool Rot, bool Drift, bool Work>
 KickSums kick_loop(const KickArrays& a, double c, double drift, std::size_t k0, std::size_t k1) {
   double* __restrict x = a.x; double* __restrict v = a.v; double* __restrict w = a.w;
   const double* __restrict f = a.f; const double* __restrict t = a.t;
@@ -23,14 +23,14 @@ KickSums kick_loop(const KickArrays& a, double c, double drift, std::size_t k0, 
     for (int k = 0; k < 3; ++k) {
       const double v_old = v[3 * i + k], v_new = v_old + cm * f[3 * i + k];
       v[3 * i + k] = v_new;
-      wk += fd[3 * i + k] * (v_old + v_new);
+      if constexpr (Work) wk += fd[3 * i + k] * (v_old + v_new);
     }
     if constexpr (Rot) {
       const double ci = c * a.inv_inertia[i];
       for (int k = 0; k < 3; ++k) {
         const double w_old = w[3 * i + k], w_new = w_old + ci * t[3 * i + k];
         w[3 * i + k] = w_new;
-        wk += td[3 * i + k] * (w_old + w_new);
+        if constexpr (Work) wk += td[3 * i + k] * (w_old + w_new);
       }
     }
     work += wk;
@@ -61,10 +61,15 @@ bool finite_xw(const KickArrays& a, std::size_t k0, std::size_t k1) {
   return true;
 }
 
-KickSums dispatch_loop(const KickArrays& a, double c, double drift, std::size_t k0, std::size_t k1) {
+template <bool Work>
+KickSums dispatch_loop_with(const KickArrays& a, double c, double drift, std::size_t k0, std::size_t k1) {
   const bool rot = a.w != nullptr;
-  if (drift != 0) return rot ? kick_loop<true, true>(a, c, drift, k0, k1) : kick_loop<false, true>(a, c, drift, k0, k1);
-  return rot ? kick_loop<true, false>(a, c, 0, k0, k1) : kick_loop<false, false>(a, c, 0, k0, k1);
+  if (drift != 0)
+    return rot ? kick_loop<true, true, Work>(a, c, drift, k0, k1) : kick_loop<false, true, Work>(a, c, drift, k0, k1);
+  return rot ? kick_loop<true, false, Work>(a, c, 0, k0, k1) : kick_loop<false, false, Work>(a, c, 0, k0, k1);
+}
+KickSums dispatch_loop(const KickArrays& a, double c, double drift, std::size_t k0, std::size_t k1) {
+  return a.fd ? dispatch_loop_with<true>(a, c, drift, k0, k1) : dispatch_loop_with<false>(a, c, drift, k0, k1);
 }
 
 // Four particles at a time: each array's 12 doubles of four particles are three 4-lane registers (x0 y0 z0 x1 |
@@ -96,16 +101,17 @@ ARKDEM_AVX2 double hsum(Pack4 s) { return (s[0] + s[1]) + (s[2] + s[3]); }
 // u += s g for four particles' 12 components (s: one number per particle), work += d . (u_old + u_new); returns the
 // new u as its three registers (x0 y0 z0 x1 | y1 z1 x2 y2 | z2 x3 y3 z3, not transposed).
 struct Aos { Pack4 r0, r1, r2; };
+template <bool Work>
 ARKDEM_AVX2 Aos kick12(double* u, const double* g, const double* d, Pack4 s4, Pack4& work) {
   const Spread s = spread(s4);
   const Pack4 u0 = load4(u), u1 = load4(u + 4), u2 = load4(u + 8);
   const Pack4 n0 = u0 + s.a * load4(g), n1 = u1 + s.b * load4(g + 4), n2 = u2 + s.c * load4(g + 8);
   store4(u, n0); store4(u + 4, n1); store4(u + 8, n2);
-  work += load4(d) * (u0 + n0) + load4(d + 4) * (u1 + n1) + load4(d + 8) * (u2 + n2);
+  if constexpr (Work) work += load4(d) * (u0 + n0) + load4(d + 4) * (u1 + n1) + load4(d + 8) * (u2 + n2);
   return {n0, n1, n2};
 }
 
-template <bool Rot, bool Drift>
+template <bool Rot, bool Drift, bool Work>
 [[gnu::target("avx2")]] KickSums kick4(const KickArrays& a, double c, double drift, std::size_t k0, std::size_t k1) {
   double* __restrict x = a.x; double* __restrict v = a.v; double* __restrict w = a.w;
   const double* __restrict f = a.f; const double* __restrict t = a.t;
@@ -117,13 +123,13 @@ template <bool Rot, bool Drift>
   std::size_t i = k0;
   for (; i + 4 <= k1; i += 4) {
     if (!(a.active[i] & a.active[i + 1] & a.active[i + 2] & a.active[i + 3])) {  // rare: one at a time
-      const KickSums s = kick_loop<Rot, Drift>(a, c, drift, i, i + 4);
+      const KickSums s = kick_loop<Rot, Drift, Work>(a, c, drift, i, i + 4);
       tail.work += s.work; tail.max_d2 = std::max(tail.max_d2, s.max_d2); tail.field += s.field;
       continue;
     }
     const std::size_t q = 3 * i;
-    const Aos nv = kick12(v + q, f + q, fd + q, cv * load4(a.inv_mass + i), work);
-    if constexpr (Rot) kick12(w + q, t + q, td + q, cv * load4(a.inv_inertia + i), work);
+    const Aos nv = kick12<Work>(v + q, f + q, Work ? fd + q : nullptr, cv * load4(a.inv_mass + i), work);
+    if constexpr (Rot) kick12<Work>(w + q, t + q, Work ? td + q : nullptr, cv * load4(a.inv_inertia + i), work);
     if constexpr (Drift) {
       const Pack4 n0 = nv.r0, n1 = nv.r1, n2 = nv.r2;
       const Pack4 dx0 = dv * n0, dx1 = dv * n1, dx2 = dv * n2;
@@ -137,7 +143,7 @@ template <bool Rot, bool Drift>
       fw += field_work(load4(a.mass + i), g4, Vec3T<Pack4>{d.x, d.y, d.z});
     }
   }
-  const KickSums rest = kick_loop<Rot, Drift>(a, c, drift, i, k1);
+  const KickSums rest = kick_loop<Rot, Drift, Work>(a, c, drift, i, k1);
   KickSums out;
   out.work = hsum(work) + tail.work + rest.work;
   out.max_d2 = std::max({d2[0], d2[1], d2[2], d2[3], tail.max_d2, rest.max_d2});
@@ -149,7 +155,7 @@ template <bool Rot, bool Drift>
 // their lanes are those of the separate calls (chunks start at k0 + a multiple of 4), and so are the fallbacks: a
 // group with an inactive particle and the range's last k1 - k0 mod 4 particles go through the plain loop, once for
 // each kick.
-template <bool Rot>
+template <bool Rot, bool Work>
 [[gnu::target("avx2")]] KickSums kick4_twice(const KickArrays& a, double c1, double c2, double drift, std::size_t k0,
                                              std::size_t k1, std::size_t chunk, double* parts) {
   double* __restrict x = a.x; double* __restrict v = a.v; double* __restrict w = a.w;
@@ -168,21 +174,23 @@ template <bool Rot>
     KickSums tail2{};
     for (i = c0; i + 4 <= c_end; i += 4) {
       if (!(a.active[i] & a.active[i + 1] & a.active[i + 2] & a.active[i + 3])) {
-        const KickSums s1 = kick_loop<Rot, false>(a, c1, 0, i, i + 4);
+        const KickSums s1 = kick_loop<Rot, false, Work>(a, c1, 0, i, i + 4);
         tail1.work += s1.work;
-        const KickSums s2 = kick_loop<Rot, true>(a, c2, drift, i, i + 4);
+        const KickSums s2 = kick_loop<Rot, true, Work>(a, c2, drift, i, i + 4);
         tail2.work += s2.work; tail2.max_d2 = std::max(tail2.max_d2, s2.max_d2); tail2.field += s2.field;
         finite = finite && finite_xw(a, i, i + 4);
         continue;
       }
       const std::size_t q = 3 * i;
       const Pack4 im = load4(a.inv_mass + i);
-      kick12(v + q, f + q, fd + q, cv1 * im, work1);
-      const Aos nv = kick12(v + q, f + q, fd + q, cv2 * im, work2);
+      const double* fdq = Work ? fd + q : nullptr;
+      kick12<Work>(v + q, f + q, fdq, cv1 * im, work1);
+      const Aos nv = kick12<Work>(v + q, f + q, fdq, cv2 * im, work2);
       if constexpr (Rot) {
         const Pack4 ii = load4(a.inv_inertia + i);
-        kick12(w + q, t + q, td + q, cv1 * ii, work1);
-        const Aos nw = kick12(w + q, t + q, td + q, cv2 * ii, work2);
+        const double* tdq = Work ? td + q : nullptr;
+        kick12<Work>(w + q, t + q, tdq, cv1 * ii, work1);
+        const Aos nw = kick12<Work>(w + q, t + q, tdq, cv2 * ii, work2);
         bad += (nw.r0 - nw.r0) + (nw.r1 - nw.r1) + (nw.r2 - nw.r2);
       }
       const Pack4 n0 = nv.r0, n1 = nv.r1, n2 = nv.r2;
@@ -198,8 +206,8 @@ template <bool Rot>
       fw += field_work(load4(a.mass + i), g4, Vec3T<Pack4>{d.x, d.y, d.z});
     }
     // (i < c_end only in the range's last chunk: its last particles, as each kick's own remainder loop)
-    if (i < c_end) rest1 = kick_loop<Rot, false>(a, c1, 0, i, c_end);
-    const KickSums rest2 = kick_loop<Rot, true>(a, c2, drift, i, c_end);
+    if (i < c_end) rest1 = kick_loop<Rot, false, Work>(a, c1, 0, i, c_end);
+    const KickSums rest2 = kick_loop<Rot, true, Work>(a, c2, drift, i, c_end);
     finite = finite && finite_xw(a, i, c_end);
     double* part = parts + 3 * ((c0 - k0) / chunk);
     part[0] = hsum(work2) + tail2.work + rest2.work;
@@ -239,15 +247,22 @@ KickSums kick_twice(const KickArrays& a, double c1, double c2, double drift, std
     out.finite = finite_xw(a, k0, k1);
     return out;
   }
-  return a.w != nullptr ? kick4_twice<true>(a, c1, c2, drift, k0, k1, chunk, parts)
-                        : kick4_twice<false>(a, c1, c2, drift, k0, k1, chunk, parts);
+  const bool rot = a.w != nullptr;
+  if (a.fd) return rot ? kick4_twice<true, true>(a, c1, c2, drift, k0, k1, chunk, parts)
+                       : kick4_twice<false, true>(a, c1, c2, drift, k0, k1, chunk, parts);
+  return rot ? kick4_twice<true, false>(a, c1, c2, drift, k0, k1, chunk, parts)
+             : kick4_twice<false, false>(a, c1, c2, drift, k0, k1, chunk, parts);
 }
 
 KickSums kick(const KickArrays& a, double c, double drift, std::size_t k0, std::size_t k1) {
   if (!kick_vectorised()) return dispatch_loop(a, c, drift, k0, k1);
   const bool rot = a.w != nullptr;
-  if (drift != 0) return rot ? kick4<true, true>(a, c, drift, k0, k1) : kick4<false, true>(a, c, drift, k0, k1);
-  return rot ? kick4<true, false>(a, c, 0, k0, k1) : kick4<false, false>(a, c, 0, k0, k1);
+  if (!a.fd) {
+    if (drift != 0) return rot ? kick4<true, true, false>(a, c, drift, k0, k1) : kick4<false, true, false>(a, c, drift, k0, k1);
+    return rot ? kick4<true, false, false>(a, c, 0, k0, k1) : kick4<false, false, false>(a, c, 0, k0, k1);
+  }
+  if (drift != 0) return rot ? kick4<true, true, true>(a, c, drift, k0, k1) : kick4<false, true, true>(a, c, drift, k0, k1);
+  return rot ? kick4<true, false, true>(a, c, 0, k0, k1) : kick4<false, false, true>(a, c, 0, k0, k1);
 }
 
 }  // namespace arkdem

@@ -14,16 +14,17 @@ namespace arkdem {
 
 namespace {
 // The kick's arrays over the whole system (particle k at k), or from a force sweep's pass over particles [k0, k1):
-// shifted to the block (particle k0 + i at i) with its forces as the sweep passes them.
+// shifted to the block (particle k0 + i at i) with its forces as the sweep passes them. Without the energy balance
+// no damping forces (their work is not booked).
 KickArrays kick_arrays(DemSystem& sys) {
   State& s = sys.state();
   const ParticleProps& p = sys.props();
   const ForceOutput& f = sys.forces();
-  const bool rot = s.has_rotation();
+  const bool rot = s.has_rotation(), energy = sys.scene().simulator.energy_balance;
   auto d = [](auto& vec) { return reinterpret_cast<double*>(vec.data()); };
   auto cd = [](const auto& vec) { return reinterpret_cast<const double*>(vec.data()); };
-  return {d(s.x), d(s.v), rot ? d(s.w) : nullptr, cd(f.force), rot ? cd(f.torque) : nullptr, cd(f.damping_force),
-          rot ? cd(f.damping_torque) : nullptr, p.inv_mass.data(), p.inv_inertia.data(), p.mass.data(),
+  return {d(s.x), d(s.v), rot ? d(s.w) : nullptr, cd(f.force), rot ? cd(f.torque) : nullptr,
+          energy ? cd(f.damping_force) : nullptr, rot && energy ? cd(f.damping_torque) : nullptr, p.inv_mass.data(), p.inv_inertia.data(), p.mass.data(),
           reinterpret_cast<const float*>(sys.positions_at_build().data()), s.active.data(),
           sys.scene().simulator.external_acceleration};
 }
@@ -31,8 +32,8 @@ KickArrays kick_arrays(DemSystem& sys, std::size_t k0, const DemSystem::BlockFor
   const KickArrays a = kick_arrays(sys);
   const std::size_t q = 3 * k0;
   auto cd = [](const Vec3* p) { return p ? &p->x : nullptr; };
-  return {a.x + q, a.v + q, a.w ? a.w + q : nullptr, cd(f.force), cd(f.torque), cd(f.damping_force),
-          cd(f.damping_torque), a.inv_mass + k0, a.inv_inertia ? a.inv_inertia + k0 : nullptr, a.mass + k0,
+  return {a.x + q, a.v + q, a.w ? a.w + q : nullptr, cd(f.force), cd(f.torque), a.fd ? cd(f.damping_force) : nullptr,
+          a.fd ? cd(f.damping_torque) : nullptr, a.inv_mass + k0, a.inv_inertia ? a.inv_inertia + k0 : nullptr, a.mass + k0,
           a.x_build + q, a.active + k0, a.field};
 }
 

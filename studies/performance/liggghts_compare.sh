@@ -8,6 +8,9 @@
 #   default 1e3 1e4 1e5 dense1e4 dense1e5
 #   ARKDEM_BUILD=native (environment) times the -march=native build (build/native, configured and built if missing);
 #   the default is the portable release build. The report names the build it timed.
+#   ARKDEM_ENERGY_BALANCE=off (environment) runs arkdem's scenes with "energy_balance": false (no elastic and
+#   dissipated energies booked, as LIGGGHTS books none; the same trajectory); the default books them. The report
+#   says which.
 #   ARKDEM_BENCH_TAG=name (environment) adds _name to the output files, so that runs of different sizes or builds
 #   do not overwrite each other.
 # Writes out/performance/liggghts_compare[_TAG].csv and the chart out/performance/liggghts_compare[_TAG].png.
@@ -29,6 +32,8 @@ case $build in release|native) ;; *) echo "ARKDEM_BUILD must be release or nativ
 exe=build/$build/arkdem
 if [ ! -x "$exe" ]; then cmake --preset "$build" >/dev/null && cmake --build --preset "$build" -j"$(nproc)" --target arkdem >/dev/null; fi
 label=$([ "$build" = native ] && echo "native build (-march=native)" || echo "portable build (release preset)")
+balance=${ARKDEM_ENERGY_BALANCE:-on}
+case $balance in on) scene_opts=();; off) scene_opts=(--no-energy-balance);; *) echo "ARKDEM_ENERGY_BALANCE must be on or off, not '$balance'" >&2; exit 2;; esac
 mkdir -p out/performance
 stem=out/performance/liggghts_compare${ARKDEM_BENCH_TAG:+_$ARKDEM_BENCH_TAG}
 csv=$stem.csv
@@ -39,7 +44,7 @@ trap 'rm -rf "$tmp"' EXIT
 # processor has it)
 /usr/bin/python3 studies/performance/peer_scene.py 2 2 2 1 verlet > "$tmp/probe.json"
 lanes=$("$exe" run "$tmp/probe.json" -o "$tmp/probe.h5" | sed -n 's/.*contact kernel \([0-9]*\) lane.*/\1/p')
-label="$label, contact kernel of $lanes lanes"
+label="$label, contact kernel of $lanes lanes, energy balance $balance"
 echo "arkdem: $exe, $label"
 source studies/performance/common.sh
 # The host's share of the time over a run (a virtual machine's steal time: its CPUs were ready but the host ran
@@ -58,12 +63,12 @@ for size in "${sizes[@]}"; do
   if [[ $size == dense* ]]; then
     src=$(dense_bed "$size" "$shared" "$tmp")
     [ -n "$src" ] || continue
-    /usr/bin/python3 studies/performance/peer_scene.py --dense "$src" "$nx" "$ny" "$nz" "$steps" verlet > "$tmp/s.json"
+    /usr/bin/python3 studies/performance/peer_scene.py "${scene_opts[@]}" --dense "$src" "$nx" "$ny" "$nz" "$steps" verlet > "$tmp/s.json"
     /usr/bin/python3 studies/performance/csv_to_liggghts.py "$src" "$nx" "$ny" "$nz" > "$tmp/data.lmp"
     deck=studies/performance/peer_liggghts_dense.in
     extra=(-var data "$tmp/data.lmp")
   else
-    /usr/bin/python3 studies/performance/peer_scene.py "$nx" "$ny" "$nz" "$steps" verlet > "$tmp/s.json"
+    /usr/bin/python3 studies/performance/peer_scene.py "${scene_opts[@]}" "$nx" "$ny" "$nz" "$steps" verlet > "$tmp/s.json"
   fi
   # one and two threads alternated within each repetition: the speed-up pairs runs minutes apart at most
   for rep in $(seq "$reps"); do

@@ -6,13 +6,18 @@ centres at ((i+.5)s, (j+.5)s, (k+.5)s), velocities from the deterministic sin ha
 frictional walls x = 0, nx s; y = 0, ny s; z = 0, (nz+2) s; gravity 9.81 along -z; Hertz-Mindlin e = 0.5, mu = 0.5
 for particles and walls alike; dt = 0.2 T_Rayleigh; skin 0.5 r; nothing saved during the run.
 
-usage: peer_scene.py NX NY NZ STEPS INTEGRATOR [NVECTOR] > scene.json
-       peer_scene.py --dense CSV NX NY NZ STEPS INTEGRATOR > scene.json   (the settled bed of ../shared/data)
+usage: peer_scene.py [--no-energy-balance] NX NY NZ STEPS INTEGRATOR [NVECTOR] > scene.json
+       peer_scene.py [--no-energy-balance] --dense CSV NX NY NZ STEPS INTEGRATOR > scene.json   (the settled bed of
+       ../shared/data)
+--no-energy-balance: "energy_balance": false (no elastic and dissipated energies booked, as LIGGGHTS books none;
+the trajectory is the same: docs/scene-format.md).
 """
 import json
 import sys
 
 args = sys.argv[1:]
+balance = "--no-energy-balance" not in args
+args = [a for a in args if a != "--no-energy-balance"]
 dense = None
 if args[0] == "--dense":
     dense, args = args[1], args[2:]
@@ -45,6 +50,8 @@ scene = {
     "simulator": {"simulation_step": {"fraction_of_recommended": 0.2}, "saving_step": steps * dt,
                   "end_time": steps * dt, "external_acceleration": [0, 0, -9.81], "integrator": integ},
 }
+if not balance:
+    scene["simulator"]["energy_balance"] = False
 if dense:
     # The settled bed: same material, law, walls (box 0..nx s, 0..ny s, 0..(nz+2) s) and step.
     scene["generators"] = [{"type": "file", "path": dense, "material": "m"}]

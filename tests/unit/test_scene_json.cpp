@@ -112,3 +112,29 @@ TEST(SceneJson, FileGeneratorReadsTheDenseBedFormat) {
   }
   std::filesystem::remove_all(dir);
 }
+
+// simulator.energy_balance: a boolean, default true; the energy-growth limit needs it.
+TEST(SceneJson, EnergyBalanceSwitchAndItsRules) {
+  json j = lattice_scene("sc", 2.2e-3);
+  EXPECT_TRUE(parse_scene(j.dump(), "x").simulator.energy_balance);
+  j["simulator"]["energy_balance"] = false;
+  EXPECT_FALSE(parse_scene(j.dump(), "x").simulator.energy_balance);
+  auto message = [](const json& scene) {
+    try {
+      parse_scene(scene.dump(), "scene.json");
+    } catch (const SceneError& e) {
+      return std::string(e.what());
+    }
+    return std::string("(accepted)");
+  };
+  json bad = j;
+  bad["simulator"]["energy_balance"] = 1;
+  EXPECT_NE(message(bad).find("scene.json: simulator.energy_balance: must be true or false"), std::string::npos)
+      << message(bad);
+  json growth = j;
+  growth["simulator"]["instability"] = {{"energy_growth", 0.2}};
+  EXPECT_NE(message(growth).find("simulator.instability.energy_growth: needs the energy balance"), std::string::npos)
+      << message(growth);
+  growth["simulator"]["energy_balance"] = true;
+  EXPECT_DOUBLE_EQ(parse_scene(growth.dump(), "x").simulator.instability.energy_growth, 0.2);
+}

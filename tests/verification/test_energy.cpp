@@ -5,6 +5,9 @@
 
 #include <cmath>
 #include <cstring>
+#include <omp.h>
+#include <string>
+#include <vector>
 
 #include "arkdem/simulator.hpp"
 #include "arkdem/timestep.hpp"
@@ -341,3 +344,75 @@ TEST_P(RollingSphere, RollsDownAnInclineAtFiveSevenths) {
 
 INSTANTIATE_TEST_SUITE_P(Integrators, RollingSphere, ::testing::Values("verlet", "arkode:RK4"),
                          [](const auto& info) { return info.param == "verlet" ? std::string("verlet") : std::string("rk4"); });
+
+namespace {
+struct BalanceRun {
+  State state;
+  Energies energies;
+  std::size_t touching = 0;
+};
+// `scene` with the energy balance on or off, stepped to its end on `threads` threads; begun: every step but the last
+// two promised (velocity Verlet then kicks twice in one pass inside the sweep).
+BalanceRun run_balance(json scene, bool balance, int threads, bool begun) {
+  scene["simulator"]["energy_balance"] = balance;
+  const int before = omp_get_max_threads();
+  omp_set_num_threads(threads);
+  Simulator s(make_scene(scene));
+  BalanceRun r;
+  while (!s.finished()) {
+    if (begun) s.integrator().promise_next(s.steps_done() + 2 < s.total_steps() ? s.step_from(s.steps_done() + 1) : 0.0);
+    EXPECT_FALSE(s.step());
+    r.touching = std::max(r.touching, s.system().forces().touching);
+  }
+  omp_set_num_threads(before);
+  r.state = s.system().state();
+  r.energies = s.system().energies();
+  return r;
+}
+bool same_bits(const std::vector<Vec3>& a, const std::vector<Vec3>& b) {
+  return a.size() == b.size() && std::memcmp(a.data(), b.data(), a.size() * sizeof(Vec3)) == 0;
+}
+void expect_same_trajectory_without_balance(const json& scene, std::size_t min_contacts) {
+  for (int threads : {1, 2})
+    for (bool begun : {false, true}) {
+      SCOPED_TRACE(std::to_string(threads) + " thread(s), begun steps " + (begun ? "on" : "off"));
+      const BalanceRun on = run_balance(scene, true, threads, begun), off = run_balance(scene, false, threads, begun);
+      EXPECT_GT(on.touching, min_contacts);
+      EXPECT_EQ(on.touching, off.touching);
+      EXPECT_TRUE(same_bits(on.state.x, off.state.x));
+      EXPECT_TRUE(same_bits(on.state.v, off.state.v));
+      EXPECT_TRUE(same_bits(on.state.w, off.state.w));
+      EXPECT_EQ(on.energies.kinetic_translational, off.energies.kinetic_translational);
+      EXPECT_EQ(on.energies.external_work, off.energies.external_work);
+      // booked with the balance (damped contacts dissipate), not booked without it
+      EXPECT_GT(on.energies.dissipated, 0.0);
+      EXPECT_TRUE(std::isfinite(on.energies.elastic));
+      EXPECT_TRUE(std::isnan(off.energies.dissipated));
+      EXPECT_TRUE(std::isnan(off.energies.elastic));
+    }
+}
+}  // namespace
+
+// Without the energy balance the vector kernel, the pushes and the kicks skip the damping forces and the energies:
+// the forces, torques and histories, and so the trajectory, are bitwise those of the run that books them, on 1 and 2
+// threads, with and without begun steps. A frictional, rolling, walled scene of several sweep blocks
+// (tests/support/scenes.hpp: the vector wall kernel and the cross-block queue run) ...
+TEST(EnergyBalance, OffLeavesTheFrictionalTrajectoryBitwiseTheSame) {
+  expect_same_trajectory_without_balance(frictional_walled_lattices(3, 4, 120), 10000);
+}
+// ... and a damped frictionless gas (translation only: no torques in the pushes).
+TEST(EnergyBalance, OffLeavesTheFrictionlessTrajectoryBitwiseTheSame) {
+  expect_same_trajectory_without_balance(
+      gas_in_a_box({hertz("m", "m", 0.5), hertz("m", "rigid", 0.5)}, simulator(2e-6, 1e-3, 4e-3)), 5);
+}
+
+// The energy-growth check is off without the balance (nothing booked to check), and the critical-step search books
+// the energies whatever the scene says (its criterion).
+TEST(EnergyBalance, OffDisablesTheEnergyCheckOnly) {
+  json j = gas_in_a_box({hertz("m", "m", 0.5), hertz("m", "rigid", 0.5)}, simulator(2e-6, 1e-3, 1e-3));
+  j["simulator"]["energy_balance"] = false;
+  Simulator s(make_scene(j));
+  EXPECT_TRUE(std::isnan(s.system().initial_energy()));
+  while (!s.finished()) ASSERT_FALSE(s.step());
+  EXPECT_FALSE(s.check_energy());
+}

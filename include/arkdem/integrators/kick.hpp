@@ -12,7 +12,7 @@
 namespace arkdem {
 
 // The arrays a kick reads and writes, as plain doubles (Vec3 arrays are x0 y0 z0 x1 ...). w, t, td null without
-// rotation.
+// rotation; fd and td null where no work of the damping forces is wanted (KickSums::work is then 0).
 struct KickArrays {
   double* x; double* v; double* w;
   const double* f; const double* t; const double* fd; const double* td;
