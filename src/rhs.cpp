@@ -102,6 +102,13 @@ DemSystem::DemSystem(Scene scene_in) : scene_(std::move(scene_in)), table_(build
   out_.bond_overloaded.assign(nbond, 0);
   bond_results_.resize(nbond);
   need_contact_forces_ = scene.simulator.save_collisions;
+  // The walls' points and normals as the wall compaction reads them (neighbor/compact.hpp).
+  for (const PlaneWall& wall : scene.walls) {
+    wall_point_.push_back(wall.point);
+    wall_normal_.push_back(wall.normal);
+    wall_records_.push_back({wall.point.x, wall.point.y, wall.point.z, 0.0});
+    wall_records_.push_back({wall.normal.x, wall.normal.y, wall.normal.z, 0.0});
+  }
   reorder_every_ = scene.simulator.reorder_every ? *scene.simulator.reorder_every
                                                  : (n >= kReorderMinParticles ? kReorderEveryDefault : 0);
   update_neighbors(true);
@@ -682,25 +689,26 @@ auto pushes_for(int lanes, bool energy) { return energy ? pushes_with<Rot, true>
     store4(s + 12 * k, a); store4(s + 12 * k + 4, zero); store4(s + 12 * k + 8, zero);
   }
 }
-// The sums into the force arrays (t, td null without rotation).
+// The sums into the force arrays (t, td null without rotation; fd, td null without the energy balance).
 [[gnu::target("avx2")]] void flush_sums_avx2(const Push* sums, std::size_t m, Vec3* f, Vec3* fd, Vec3* t, Vec3* td) {
   if (m == 0) return;
   const double* __restrict s = &sums[0].f.x;
-  double* __restrict pf = &f[0].x; double* __restrict pfd = &fd[0].x;
+  double* __restrict pf = &f[0].x; double* __restrict pfd = fd ? &fd[0].x : nullptr;
   double* __restrict pt = t ? &t[0].x : nullptr; double* __restrict ptd = td ? &td[0].x : nullptr;
   for (std::size_t k = 0; k + 1 < m; ++k) {
     const Pack4 a = load4(s + 12 * k), b = load4(s + 12 * k + 4);
     store4(pf + 3 * k, a);
-    store4(pfd + 3 * k, __builtin_shufflevector(a, b, 3, 4, 5, 6));
+    if (pfd) store4(pfd + 3 * k, __builtin_shufflevector(a, b, 3, 4, 5, 6));
     if (pt) {
       const Pack4 c = load4(s + 12 * k + 8);
       store4(pt + 3 * k, __builtin_shufflevector(b, c, 2, 3, 4, 5));
-      store4(ptd + 3 * k, __builtin_shufflevector(c, c, 1, 2, 3, 3));
+      if (ptd) store4(ptd + 3 * k, __builtin_shufflevector(c, c, 1, 2, 3, 3));
     }
   }
   const std::size_t k = m - 1;
-  f[k] = sums[k].f; fd[k] = sums[k].fd;
-  if (pt) { t[k] = sums[k].t; td[k] = sums[k].td; }
+  f[k] = sums[k].f;
+  if (fd) fd[k] = sums[k].fd;
+  if (pt) { t[k] = sums[k].t; if (td) td[k] = sums[k].td; }
 }
 // The position records of particles [k0, k1): x and the radius, NaN for an inactive particle.
 [[gnu::target("avx2")]] void fill_records_avx2(PositionRadius* xr, const Vec3* x, const double* rad,
@@ -820,14 +828,17 @@ void DemSystem::sweep(const StateView& s, double h) {
   }
   ForceOutput& o = out_;
   const bool rate = need_rate_;
+  // Without the energy balance the vector paths skip the damping forces' and energies' rows, and no damping force
+  // or torque is stored (energies() reports NaN for what they would book; the plain paths compute them, unused).
+  const bool energy = scene_.simulator.energy_balance;
   // (3) + (4) for block b, once every block that pushes into it (or reads its particles: the same blocks) is done.
   // `damping`: where the block's damping forces and torques are (null: the force arrays; else [0, block_) and
   // [block_, 2 block_) of a thread's buffer).
   auto finalize = [&](std::size_t b, Vec3* damping) {
     const std::size_t k0 = b * block_, k1 = std::min(n, k0 + block_);
     BlockWork& bw = blocks_[b];
-    Vec3* const fd = damping ? damping : &o.damping_force[k0];
-    Vec3* const td = damping ? damping + block_ : Rot ? &o.damping_torque[k0] : nullptr;
+    Vec3* const fd = !energy ? nullptr : damping ? damping : &o.damping_force[k0];
+    Vec3* const td = !energy ? nullptr : damping ? damping + block_ : Rot ? &o.damping_torque[k0] : nullptr;
     // (3) The pushes queued for this block's particles, in block order.
     for (std::size_t src = bw.first_source; src < b; ++src) {
       const BlockWork& from = blocks_[src];
@@ -836,14 +847,15 @@ void DemSystem::sweep(const StateView& s, double h) {
         if (to[e] < k0 || to[e] >= k1) continue;
         const Push& c = from.push[e];
         const std::size_t k = to[e];
-        o.force[k] += c.f; fd[k - k0] += c.fd;
-        if constexpr (Rot) { o.torque[k] += c.t; td[k - k0] += c.td; }
+        o.force[k] += c.f;
+        if (fd) fd[k - k0] += c.fd;
+        if constexpr (Rot) { o.torque[k] += c.t; if (td) td[k - k0] += c.td; }
       }
     }
     // (4) For the RK path only the dissipation rate of the viscous and rolling forces; `after`; the finiteness
     // check (state and forces: a huge finite velocity can overflow a position).
     double pw = bw.slip_power;
-    if (rate)
+    if (rate && fd)
       for (std::size_t k = k0; k < k1; ++k) {
         pw -= dot(fd[k - k0], v[k]);
         if constexpr (Rot) pw -= dot(td[k - k0], w[k]);
@@ -870,9 +882,6 @@ void DemSystem::sweep(const StateView& s, double h) {
     bw.nonfinite = bad;
   };
   const bool fast_compaction = !reference_kernel_;  // the reference kernel takes the plain compaction loop
-  // Without the energy balance the vector paths skip the damping forces' and energies' rows (energies() reports
-  // NaN for what they would book; the plain paths compute them anyway, unused).
-  const bool energy = scene_.simulator.energy_balance;
   const bool avx2 = avx2_dispatch() && !reference_kernel_;  // the per-particle passes' AVX2 loops (the plain ones: reference)
   position_radius_.resize(n);
   const CompactInput compact_in{first, second, x, rad, act, position_radius_.data(), bonded, box_};
@@ -1071,14 +1080,15 @@ void DemSystem::sweep(const StateView& s, double h) {
         std::vector<std::uint32_t>& wall_buffer = thread_walls_[t];
         if (wall_buffer.size() < q1 - q0) wall_buffer.resize(q1 - q0);  // (only grows)
         std::uint32_t* wc = wall_buffer.data();
-        std::uint32_t nw = 0;
-        for (std::uint32_t q = q0; q < q1; ++q) {
-          const std::uint32_t i = wall_pairs_.first[q];
-          const PlaneWall& wall = scene_.walls[wall_pairs_.second[q]];
-          if (!act[i] || dot(x[i] - wall.point, wall.normal) >= rad[i]) { untouched(q); continue; }
-          o.wall_touch[q] = 1;
-          wc[nw++] = q;
-        }
+        // which touch (the plain loop's test below, eight at a time where the records are filled): their indices
+        // into wc, the others' histories zeroed
+        const WallCompactInput wall_in{wall_pairs_.first.data(), wall_pairs_.second.data(), x, rad, act,
+                                       wall_point_.data(), wall_normal_.data(),
+                                       fast_compaction ? position_radius_.data() : nullptr,
+                                       fast_compaction ? wall_records_.data() : nullptr};
+        const CompactOutput wall_out{wc, o.wall_touch.data(), history_ ? o.wall_history.data() : nullptr,
+                                     hist_rate ? o.wall_rate.data() : nullptr};
+        const std::uint32_t nw = compact_walls(wall_in, q0, q1, wall_out);
         touching += nw;
         const PairParams& pw = table_.params[static_cast<std::size_t>(wall_params)];
         alignas(64) Columns col;
@@ -1144,15 +1154,16 @@ void DemSystem::sweep(const StateView& s, double h) {
       // pushes queued for its particles are added when it is finished): 48 of the 96 bytes a particle that the flush
       // stores into arrays which, at 1e4 particles, do not stay in L2 from one step to the next (the gain on the 1e4
       // lattice was below this machine's noise: docs/performance.md, twelfth session).
-      Vec3* const fd = own ? damping : &o.damping_force[k0];
-      Vec3* const td = own ? damping + block_ : Rot ? &o.damping_torque[k0] : nullptr;
+      Vec3* const fd = !energy ? nullptr : own ? damping : &o.damping_force[k0];
+      Vec3* const td = !energy ? nullptr : own ? damping + block_ : Rot ? &o.damping_torque[k0] : nullptr;
       if (avx2) {
         flush_sums_avx2(sums, k1 - k0, &o.force[k0], fd, Rot ? &o.torque[k0] : nullptr, td);
       } else {
         for (std::size_t k = k0; k < k1; ++k) {
           const Push& a = sums[k - k0];
-          o.force[k] = a.f; fd[k - k0] = a.fd;
-          if constexpr (Rot) { o.torque[k] = a.t; td[k - k0] = a.td; }
+          o.force[k] = a.f;
+          if (fd) fd[k - k0] = a.fd;
+          if constexpr (Rot) { o.torque[k] = a.t; if (td) td[k - k0] = a.td; }
         }
       }
       bw.queued = queued;

@@ -80,7 +80,76 @@ std::uint32_t compact_loop(const CompactInput& in, std::uint32_t p0, std::uint32
   rest.contacts = ct + nc;
   return nc + compact_loop(in, p, p1, rest);
 }
+
+// The wall candidates, one at a time (the reference; stores unconditional, as compact_loop's).
+std::uint32_t wall_loop(const WallCompactInput& in, std::uint32_t q0, std::uint32_t q1, const CompactOutput& out) {
+  std::uint32_t* __restrict ct = out.contacts;
+  std::uint8_t* __restrict touch = out.touch;
+  Vec3* __restrict hist = out.history;
+  Vec3* __restrict rate = out.rate;
+  std::uint32_t nc = 0;
+  for (std::uint32_t q = q0; q < q1; ++q) {
+    const std::uint32_t i = in.particle[q], k = in.wall[q];
+    const bool t = in.active[i] && !(dot(in.x[i] - in.point[k], in.normal[k]) >= in.radius[i]);
+    touch[q] = t;
+    ct[nc] = q;
+    nc += t;
+    if (hist) { hist[q] = {}; if (rate) rate[q] = {}; }
+  }
+  return nc;
+}
+
+// Eight wall candidates per iteration: the particles' records and the walls' two records transposed into lanes
+// (an inactive particle's NaN radius: no comparison with it holds), the distance as the plain loop's
+// ((dx nx + dy ny) + dz nz) without fused multiply-adds, and the touching candidates packed as compact8 packs them.
+[[gnu::target("avx512f,avx512dq,avx512vl")]] std::uint32_t walls8(const WallCompactInput& in, std::uint32_t q0,
+                                                                 std::uint32_t q1, const CompactOutput& out) {
+  std::uint32_t* __restrict ct = out.contacts;
+  std::uint8_t* __restrict touch = out.touch;
+  double* __restrict hist = reinterpret_cast<double*>(out.history);
+  double* __restrict rate = reinterpret_cast<double*>(out.rate);
+  const __m256i lane = _mm256_setr_epi32(0, 1, 2, 3, 4, 5, 6, 7);
+  const __m512d zero = _mm512_setzero_pd();
+  std::uint32_t nc = 0;
+  std::uint32_t q = q0;
+  for (; q + 8 <= q1; q += 8) {
+    alignas(32) std::uint32_t pk[8], nk[8];
+    for (int l = 0; l < 8; ++l) { pk[l] = 2 * in.wall[q + l]; nk[l] = pk[l] + 1; }
+    const lanes8::Lanes a = lanes8::records(in.position_radius, in.particle + q);
+    const lanes8::Lanes p = lanes8::records(in.wall_records, pk), n = lanes8::records(in.wall_records, nk);
+    const __m512d dist = _mm512_add_pd(_mm512_add_pd(_mm512_mul_pd(_mm512_sub_pd(a.x, p.x), n.x),
+                                                     _mm512_mul_pd(_mm512_sub_pd(a.y, p.y), n.y)),
+                                       _mm512_mul_pd(_mm512_sub_pd(a.z, p.z), n.z));
+    // active (radius not NaN) and not dist >= r (a NaN distance touches, as in the plain loop)
+    const __mmask8 t = _mm512_cmp_pd_mask(a.r, a.r, _CMP_ORD_Q) & _mm512_cmp_pd_mask(dist, a.r, _CMP_NGE_UQ);
+    _mm_storel_epi64(reinterpret_cast<__m128i*>(touch + q), _mm512_maskz_cvtepi64_epi8(0xFF, _mm512_maskz_set1_epi64(t, 1)));
+    const __m256i idx = _mm256_add_epi32(_mm256_set1_epi32(static_cast<int>(q)), lane);
+    _mm256_storeu_si256(reinterpret_cast<__m256i*>(ct + nc), _mm256_maskz_compress_epi32(t, idx));
+    nc += static_cast<std::uint32_t>(__builtin_popcount(t));
+    if (hist) {
+      double* h = hist + 3 * static_cast<std::size_t>(q);
+      _mm512_storeu_pd(h, zero); _mm512_storeu_pd(h + 8, zero); _mm512_storeu_pd(h + 16, zero);
+      if (rate) {
+        double* r = rate + 3 * static_cast<std::size_t>(q);
+        _mm512_storeu_pd(r, zero); _mm512_storeu_pd(r + 8, zero); _mm512_storeu_pd(r + 16, zero);
+      }
+    }
+  }
+  CompactOutput rest = out;
+  rest.contacts = ct + nc;
+  return nc + wall_loop(in, q, q1, rest);
+}
 }  // namespace
+
+std::uint32_t compact_walls_reference(const WallCompactInput& in, std::uint32_t q0, std::uint32_t q1,
+                                      const CompactOutput& out) {
+  return wall_loop(in, q0, q1, out);
+}
+
+std::uint32_t compact_walls(const WallCompactInput& in, std::uint32_t q0, std::uint32_t q1, const CompactOutput& out) {
+  if (compact_vectorised() && in.position_radius && in.wall_records) return walls8(in, q0, q1, out);
+  return wall_loop(in, q0, q1, out);
+}
 
 bool compact_vectorised() {
 #if defined(__OPTIMIZE__)

@@ -142,5 +142,91 @@ TEST(Compaction, EightAtATimeIsThePlainLoop) {
         }
 }
 
+// The wall list's compaction (compact_walls): particles in a box near five planes (axis-aligned and tilted), some
+// inactive, some exactly at their radius from a plane (not a contact), ranges off multiples of eight.
+struct WallCandidates {
+  std::vector<Vec3> x, point, normal;
+  std::vector<double> radius;
+  std::vector<std::uint8_t> active;
+  std::vector<PositionRadius> records, wall_records;
+  std::vector<std::uint32_t> particle, wall;
+  explicit WallCandidates(std::size_t n, unsigned seed) {
+    std::mt19937_64 rng(seed);
+    std::uniform_real_distribution<double> u(0.0, 1.0);
+    const double side = 0.02, c = 1.0 / std::sqrt(1.04);
+    point = {{0, 0, 0}, {side, 0, 0}, {0, 0, 0}, {0, side, 0}, {0, 0, 0}};
+    normal = {{1, 0, 0}, {-1, 0, 0}, {0, 0, 1}, {0, -1, 0}, {c, 0, 0.2 * c}};
+    for (std::size_t k = 0; k < point.size(); ++k) {
+      wall_records.push_back({point[k].x, point[k].y, point[k].z, 0.0});
+      wall_records.push_back({normal[k].x, normal[k].y, normal[k].z, 0.0});
+    }
+    for (std::size_t i = 0; i < n; ++i) {
+      const std::uint32_t k = static_cast<std::uint32_t>(u(rng) * static_cast<double>(point.size()));
+      const double r = 1e-3 * (0.2 + 1.8 * u(rng));
+      // a point of the plane, moved along the normal by 0.5 r .. 1.5 r (or by exactly r)
+      const Vec3 e1 = std::fabs(normal[k].x) < 0.9 ? Vec3{1, 0, 0} : Vec3{0, 1, 0};
+      const Vec3 t1 = cross(normal[k], e1), t2 = cross(normal[k], t1);
+      const double h = i % 13 == 6 ? r : r * (0.5 + u(rng));
+      Vec3 p = point[k] + (side * u(rng)) * t1 + (side * u(rng)) * t2 + h * normal[k];
+      if (i % 13 == 6) p = point[k] + h * normal[k];  // on the plane's point: the distance is exactly r
+      x.push_back(p);
+      radius.push_back(r);
+      active.push_back(u(rng) < 0.9);
+      particle.push_back(static_cast<std::uint32_t>(i));
+      wall.push_back(k);
+    }
+    const double nan = std::numeric_limits<double>::quiet_NaN();
+    for (std::size_t i = 0; i < n; ++i) records.push_back({x[i].x, x[i].y, x[i].z, active[i] ? radius[i] : nan});
+  }
+  WallCompactInput input() const {
+    return {particle.data(), wall.data(), x.data(), radius.data(), active.data(), point.data(), normal.data(),
+            records.data(), wall_records.data()};
+  }
+};
+
+TEST(Compaction, WallsPlainLoopIsTheDefinition) {
+  const WallCandidates c(1000, 5u);
+  Outputs o(c.particle.size());
+  const std::uint32_t q0 = 13, q1 = 990;
+  const std::uint32_t nc = compact_walls_reference(c.input(), q0, q1, o.output(true, true));
+  std::vector<std::uint32_t> expect;
+  std::size_t exact = 0;
+  for (std::uint32_t q = q0; q < q1; ++q) {
+    const std::uint32_t i = c.particle[q], k = c.wall[q];
+    const Vec3 d = c.x[i] - c.point[k];
+    const double dist = d.x * c.normal[k].x + d.y * c.normal[k].y + d.z * c.normal[k].z;
+    const bool t = c.active[i] && dist < c.radius[i];
+    if (t) expect.push_back(q);
+    exact += c.active[i] && dist == c.radius[i];
+    EXPECT_EQ(o.touch[q], t ? 1 : 0) << q;
+    EXPECT_TRUE(same(o.history[q], Vec3{}) && same(o.rate[q], Vec3{})) << q;
+  }
+  ASSERT_EQ(nc, expect.size());
+  EXPECT_TRUE(std::equal(expect.begin(), expect.end(), o.contacts.begin()));
+  EXPECT_GT(nc, 300u);
+  EXPECT_LT(nc, 700u);
+  EXPECT_GT(exact, 20u);  // at exactly the radius: not a contact
+  for (std::uint32_t q = 0; q < q0; ++q) EXPECT_EQ(o.touch[q], 9);
+  for (std::uint32_t q = q1; q < c.particle.size(); ++q) EXPECT_TRUE(same(o.history[q], Vec3{1, 2, 3}));
+}
+
+TEST(Compaction, WallsEightAtATimeIsThePlainLoop) {
+  if (!compact_vectorised()) GTEST_SKIP() << "no AVX-512 on this processor: compact_walls() is the plain loop";
+  for (int outputs = 0; outputs < 3; ++outputs)
+    for (auto [q0, q1] : {std::pair<std::uint32_t, std::uint32_t>{0, 2000}, {5, 1999}, {37, 44}, {3, 9}, {100, 100}}) {
+      const WallCandidates c(2000, 9u);
+      Outputs a(c.particle.size()), b(c.particle.size());
+      const bool hist = outputs > 0, rates = outputs > 1;
+      const std::uint32_t na = compact_walls_reference(c.input(), q0, q1, a.output(hist, rates));
+      const std::uint32_t nb = compact_walls(c.input(), q0, q1, b.output(hist, rates));
+      ASSERT_EQ(na, nb) << outputs << " " << q0 << " " << q1;
+      EXPECT_TRUE(std::equal(a.contacts.begin(), a.contacts.begin() + na, b.contacts.begin()));
+      EXPECT_EQ(a.touch, b.touch);
+      for (std::size_t q = 0; q < c.particle.size(); ++q)
+        ASSERT_TRUE(same(a.history[q], b.history[q]) && same(a.rate[q], b.rate[q])) << q;
+      if (q1 - q0 > 1000) EXPECT_GT(na, 700u);
+    }
+}
+
 }  // namespace
 }  // namespace arkdem
