@@ -9,8 +9,9 @@
 #   ARKDEM_BUILD=native (environment) times the -march=native build (build/native, configured and built if missing);
 #   the default is the portable release build. The report names the build it timed.
 #   ARKDEM_ENERGY_BALANCE=off (environment) runs arkdem's scenes with "energy_balance": false (no elastic and
-#   dissipated energies booked, as LIGGGHTS books none; the same trajectory); the default books them. The report
-#   says which.
+#   dissipated energies booked, as LIGGGHTS books none; the same trajectory); the default (on) books them; both:
+#   each repetition runs arkdem both ways next to the same LIGGGHTS run, and the runs without the balance go to a
+#   second table and chart (..._nobalance.csv / .png, beside a copy of the LIGGGHTS rows). The report says which.
 #   ARKDEM_BENCH_TAG=name (environment) adds _name to the output files, so that runs of different sizes or builds
 #   do not overwrite each other.
 # Writes out/performance/liggghts_compare[_TAG].csv and the chart out/performance/liggghts_compare[_TAG].png.
@@ -33,18 +34,22 @@ exe=build/$build/arkdem
 if [ ! -x "$exe" ]; then cmake --preset "$build" >/dev/null && cmake --build --preset "$build" -j"$(nproc)" --target arkdem >/dev/null; fi
 label=$([ "$build" = native ] && echo "native build (-march=native)" || echo "portable build (release preset)")
 balance=${ARKDEM_ENERGY_BALANCE:-on}
-case $balance in on) scene_opts=();; off) scene_opts=(--no-energy-balance);; *) echo "ARKDEM_ENERGY_BALANCE must be on or off, not '$balance'" >&2; exit 2;; esac
+case $balance in on|both) scene_opts=();; off) scene_opts=(--no-energy-balance);;
+  *) echo "ARKDEM_ENERGY_BALANCE must be on, off or both, not '$balance'" >&2; exit 2;; esac
 mkdir -p out/performance
 stem=out/performance/liggghts_compare${ARKDEM_BENCH_TAG:+_$ARKDEM_BENCH_TAG}
 csv=$stem.csv
 echo "scene,threads,code,rep,steps,loop_s,contacts_per_particle,steal_pct" > "$csv"
+csv_nb=${stem}_nobalance.csv
+[ "$balance" = both ] && echo "scene,threads,code,rep,steps,loop_s,contacts_per_particle,steal_pct" > "$csv_nb"
 tmp=$(mktemp -d)
 trap 'rm -rf "$tmp"' EXIT
 # the contact kernel's width on this machine (a portable build runs 4-lane AVX2 or 8-lane AVX-512 code where the
 # processor has it)
 /usr/bin/python3 studies/performance/peer_scene.py 2 2 2 1 verlet > "$tmp/probe.json"
 lanes=$("$exe" run "$tmp/probe.json" -o "$tmp/probe.h5" | sed -n 's/.*contact kernel \([0-9]*\) lane.*/\1/p')
-label="$label, contact kernel of $lanes lanes, energy balance $balance"
+base_label="$label, contact kernel of $lanes lanes"
+label="$base_label, energy balance $([ "$balance" = both ] && echo on || echo "$balance")"
 echo "arkdem: $exe, $label"
 source studies/performance/common.sh
 # The host's share of the time over a run (a virtual machine's steal time: its CPUs were ready but the host ran
@@ -64,21 +69,25 @@ for size in "${sizes[@]}"; do
     src=$(dense_bed "$size" "$shared" "$tmp")
     [ -n "$src" ] || continue
     /usr/bin/python3 studies/performance/peer_scene.py "${scene_opts[@]}" --dense "$src" "$nx" "$ny" "$nz" "$steps" verlet > "$tmp/s.json"
+    /usr/bin/python3 studies/performance/peer_scene.py --no-energy-balance --dense "$src" "$nx" "$ny" "$nz" "$steps" verlet > "$tmp/s_nb.json"
     /usr/bin/python3 studies/performance/csv_to_liggghts.py "$src" "$nx" "$ny" "$nz" > "$tmp/data.lmp"
     deck=studies/performance/peer_liggghts_dense.in
     extra=(-var data "$tmp/data.lmp")
   else
     /usr/bin/python3 studies/performance/peer_scene.py "${scene_opts[@]}" "$nx" "$ny" "$nz" "$steps" verlet > "$tmp/s.json"
+    /usr/bin/python3 studies/performance/peer_scene.py --no-energy-balance "$nx" "$ny" "$nz" "$steps" verlet > "$tmp/s_nb.json"
   fi
   # one and two threads alternated within each repetition: the speed-up pairs runs minutes apart at most
   for rep in $(seq "$reps"); do
     for th in 1 2; do
-      mark=$(cpu_mark)
-      out=$("$exe" run "$tmp/s.json" -o "$tmp/r.h5" --overwrite --threads "$th")
-      st=$(steal_since "$mark")
-      t=$(sed -n 's/.*loop wall time: \([0-9.]*\) s.*/\1/p' <<<"$out")
-      c=$(sed -n 's/.*(\([0-9.]*\) particle contacts per particle).*/\1/p' <<<"$out")
-      echo "$size,$th,arkdem,$rep,$steps,$t,$c,$st" >> "$csv"
+      for scene in s $([ "$balance" = both ] && echo s_nb); do
+        mark=$(cpu_mark)
+        out=$("$exe" run "$tmp/$scene.json" -o "$tmp/r.h5" --overwrite --threads "$th")
+        st=$(steal_since "$mark")
+        t=$(sed -n 's/.*loop wall time: \([0-9.]*\) s.*/\1/p' <<<"$out")
+        c=$(sed -n 's/.*(\([0-9.]*\) particle contacts per particle).*/\1/p' <<<"$out")
+        echo "$size,$th,arkdem,$rep,$steps,$t,$c,$st" >> "$([ "$scene" = s ] && echo "$csv" || echo "$csv_nb")"
+      done
       if [ "$th" = 1 ]; then run=(liggghts); else run=(mpirun --oversubscribe -np "$th" liggghts); fi
       mark=$(cpu_mark)
       log=$("${run[@]}" -in "$deck" -var nx "$nx" -var ny "$ny" -var nz "$nz" -var steps "$steps" "${extra[@]}" \
@@ -87,7 +96,12 @@ for size in "${sizes[@]}"; do
       t=$(sed -n 's/^Loop time of \([0-9.e+-]*\) on.*/\1/p' <<<"$log")
       c=$(awk -v n="$n" '$1 == '"$steps"' && NF == 4 {printf "%.4f", $4 / n}' <<<"$log")
       echo "$size,$th,liggghts,$rep,$steps,$t,$c,$st" >> "$csv"
+      [ "$balance" = both ] && echo "$size,$th,liggghts,$rep,$steps,$t,$c,$st" >> "$csv_nb"
     done
   done
 done
 /usr/bin/python3 studies/performance/compare_report.py "$csv" "$stem.png" "$label"
+if [ "$balance" = both ]; then
+  echo
+  /usr/bin/python3 studies/performance/compare_report.py "$csv_nb" "${stem}_nobalance.png" "$base_label, energy balance off"
+fi
