@@ -603,8 +603,7 @@ ARKDEM_INLINE void transpose4x4(Pack4 (&r)[4]) {
   r[1] = __builtin_shufflevector(t1, t3, 0, 1, 4, 5); r[3] = __builtin_shufflevector(t1, t3, 2, 3, 6, 7);
 }
 template <bool Rot, bool Energy>
-[[gnu::target("avx2"), gnu::flatten]] std::size_t push_avx2(const Results& res, int m, const PushTargets& t,
-                                                          std::size_t queued) {
+ARKDEM_INLINE std::size_t push_rows(const Results& res, int m, const PushTargets& t, std::size_t queued) {
   const std::uint32_t* __restrict ct = t.contacts;
   const std::uint32_t* __restrict first = t.first;
   const std::uint32_t* __restrict second = t.second;
@@ -653,21 +652,37 @@ template <bool Rot, bool Energy>
         double* q = queue + kPush * queued;
         store4(q, -i0[l]);
         store4(q + 4, j1[l]);
-        store4(q + 8, j2[l]);
+        if constexpr (Rot) store4(q + 8, j2[l]);  // (without rotation nothing reads a push's torques)
         queue_to[queued++] = j;
       }
     }
   }
   return push_plain<Rot, Energy>(res, c, m, t, queued);
 }
-// The pushes' loop for a kernel width: the AVX2 one wherever the kernel runs a dispatched width (4 or 8 lanes),
-// else the plain one.
+template <bool Rot, bool Energy>
+[[gnu::target("avx2"), gnu::flatten]] std::size_t push_avx2(const Results& res, int m, const PushTargets& t,
+                                                          std::size_t queued) {
+  return push_rows<Rot, Energy>(res, m, t, queued);
+}
+// The same 4-lane code with AVX-512VL's 32 vector registers (the AVX2 copy spills to the stack: its 16 hold fewer
+// than the transposed rows of four contacts), where the 8-lane kernel runs; the same operations, so the same sums.
+template <bool Rot, bool Energy>
+[[gnu::target("avx512f,avx512dq,avx512vl"), gnu::flatten]] std::size_t push_avx512vl(const Results& res, int m,
+                                                                                    const PushTargets& t,
+                                                                                    std::size_t queued) {
+  return push_rows<Rot, Energy>(res, m, t, queued);
+}
+// The pushes' loop for a kernel width: the AVX2 one wherever the kernel runs a dispatched width (4 or 8 lanes;
+// with 8, its AVX-512VL copy), else the plain one.
 template <bool Rot, bool Energy>
 std::size_t push_all(const Results& res, int m, const PushTargets& t, std::size_t queued) {
   return push_plain<Rot, Energy>(res, 0, m, t, queued);
 }
 template <bool Rot, bool Energy>
-auto pushes_with(int lanes) { return lanes >= 4 && can_dispatch(lanes) ? &push_avx2<Rot, Energy> : &push_all<Rot, Energy>; }
+auto pushes_with(int lanes) {
+  if (lanes == 8 && can_dispatch(8)) return &push_avx512vl<Rot, Energy>;
+  return lanes >= 4 && can_dispatch(lanes) ? &push_avx2<Rot, Energy> : &push_all<Rot, Energy>;
+}
 template <bool Rot>
 auto pushes_for(int lanes, bool energy) { return energy ? pushes_with<Rot, true>(lanes) : pushes_with<Rot, false>(lanes); }
 
