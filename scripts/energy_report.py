@@ -22,6 +22,9 @@ def main(path, chart):
         steps = int(f["run/steps"][()])
         wall = float(f["run/wall_time"][()])
         n = f["particles/radius"].shape[0]
+    if np.isnan(e["elastic"]).all() and np.isnan(e["dissipated"]).all():
+        sys.exit(f"{path}: the run booked no energy balance (its scene has \"energy_balance\": false): "
+                 "no elastic and dissipated energies to report")
     mech = e["kinetic_translational"] + e["kinetic_rotational"] + e["elastic"] + e["elastic_bond"]
     residual = (mech + e["dissipated"] + e["removed_by_domain"] + e["released_by_breakage"] - mech[0]
                 - e["external_work"])
