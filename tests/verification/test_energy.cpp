@@ -6,6 +6,7 @@
 #include <cmath>
 #include <cstring>
 #include <omp.h>
+#include <set>
 #include <string>
 #include <vector>
 
@@ -351,13 +352,15 @@ struct BalanceRun {
   Energies energies;
   std::size_t touching = 0;
 };
-// `scene` with the energy balance on or off, stepped to its end on `threads` threads; begun: every step but the last
-// two promised (velocity Verlet then kicks twice in one pass inside the sweep).
-BalanceRun run_balance(json scene, bool balance, int threads, bool begun) {
+// `scene` with the energy balance on or off, stepped to its end on `threads` threads with the contact kernel at most
+// `lanes` wide; begun: every step but the last two promised (velocity Verlet then kicks twice in one pass inside
+// the sweep).
+BalanceRun run_balance(json scene, bool balance, int threads, bool begun, int lanes) {
   scene["simulator"]["energy_balance"] = balance;
   const int before = omp_get_max_threads();
   omp_set_num_threads(threads);
   Simulator s(make_scene(scene));
+  s.system().limit_kernel_lanes(lanes);
   BalanceRun r;
   while (!s.finished()) {
     if (begun) s.integrator().promise_next(s.steps_done() + 2 < s.total_steps() ? s.step_from(s.steps_done() + 1) : 0.0);
@@ -372,30 +375,43 @@ BalanceRun run_balance(json scene, bool balance, int threads, bool begun) {
 bool same_bits(const std::vector<Vec3>& a, const std::vector<Vec3>& b) {
   return a.size() == b.size() && std::memcmp(a.data(), b.data(), a.size() * sizeof(Vec3)) == 0;
 }
+// On 1 and 2 threads, with and without begun steps, and at every kernel width this machine runs (the build's own,
+// and the 4- and 8-lane code a portable build dispatches to: each has its own pushes and totals).
 void expect_same_trajectory_without_balance(const json& scene, std::size_t min_contacts) {
-  for (int threads : {1, 2})
-    for (bool begun : {false, true}) {
-      SCOPED_TRACE(std::to_string(threads) + " thread(s), begun steps " + (begun ? "on" : "off"));
-      const BalanceRun on = run_balance(scene, true, threads, begun), off = run_balance(scene, false, threads, begun);
-      EXPECT_GT(on.touching, min_contacts);
-      EXPECT_EQ(on.touching, off.touching);
-      EXPECT_TRUE(same_bits(on.state.x, off.state.x));
-      EXPECT_TRUE(same_bits(on.state.v, off.state.v));
-      EXPECT_TRUE(same_bits(on.state.w, off.state.w));
-      EXPECT_EQ(on.energies.kinetic_translational, off.energies.kinetic_translational);
-      EXPECT_EQ(on.energies.external_work, off.energies.external_work);
-      // booked with the balance (damped contacts dissipate), not booked without it
-      EXPECT_GT(on.energies.dissipated, 0.0);
-      EXPECT_TRUE(std::isfinite(on.energies.elastic));
-      EXPECT_TRUE(std::isnan(off.energies.dissipated));
-      EXPECT_TRUE(std::isnan(off.energies.elastic));
+  std::set<int> widths;
+  {
+    Simulator probe(make_scene(scene));
+    for (int limit : {2, 4, 8}) {
+      probe.system().limit_kernel_lanes(limit);
+      widths.insert(probe.system().kernel_lanes());
     }
+  }
+  for (int lanes : widths)
+    for (int threads : {1, 2})
+      for (bool begun : {false, true}) {
+        SCOPED_TRACE(std::to_string(threads) + " thread(s), begun steps " + (begun ? "on" : "off") + ", lanes " +
+                     std::to_string(lanes));
+        const BalanceRun on = run_balance(scene, true, threads, begun, lanes),
+                         off = run_balance(scene, false, threads, begun, lanes);
+        EXPECT_GT(on.touching, min_contacts);
+        EXPECT_EQ(on.touching, off.touching);
+        EXPECT_TRUE(same_bits(on.state.x, off.state.x));
+        EXPECT_TRUE(same_bits(on.state.v, off.state.v));
+        EXPECT_TRUE(same_bits(on.state.w, off.state.w));
+        EXPECT_EQ(on.energies.kinetic_translational, off.energies.kinetic_translational);
+        EXPECT_EQ(on.energies.external_work, off.energies.external_work);
+        // booked with the balance (damped contacts dissipate), not booked without it
+        EXPECT_GT(on.energies.dissipated, 0.0);
+        EXPECT_TRUE(std::isfinite(on.energies.elastic));
+        EXPECT_TRUE(std::isnan(off.energies.dissipated));
+        EXPECT_TRUE(std::isnan(off.energies.elastic));
+      }
 }
 }  // namespace
 
 // Without the energy balance the vector kernel, the pushes and the kicks skip the damping forces and the energies:
 // the forces, torques and histories, and so the trajectory, are bitwise those of the run that books them, on 1 and 2
-// threads, with and without begun steps. A frictional, rolling, walled scene of several sweep blocks
+// threads, with and without begun steps, at every kernel width. A frictional, rolling, walled scene of several sweep blocks
 // (tests/support/scenes.hpp: the vector wall kernel and the cross-block queue run) ...
 TEST(EnergyBalance, OffLeavesTheFrictionalTrajectoryBitwiseTheSame) {
   expect_same_trajectory_without_balance(frictional_walled_lattices(3, 4, 120), 10000);
