@@ -607,10 +607,12 @@ ARKDEM_INLINE std::size_t push_rows(const Results& res, int m, const PushTargets
   const std::uint32_t* __restrict ct = t.contacts;
   const std::uint32_t* __restrict first = t.first;
   const std::uint32_t* __restrict second = t.second;
-  double* __restrict sums = &t.sums[0].f.x;
-  double* __restrict queue = &t.queue[0].f.x;
+  // (pointers from the arrays, not from a first member: GCC bounds a member's address by the member's size and
+  // warned, wrongly, that the 32-byte stores overflow it)
+  double* __restrict sums = reinterpret_cast<double*>(t.sums);
+  double* __restrict queue = reinterpret_cast<double*>(t.queue);
   std::uint32_t* __restrict queue_to = t.queue_to;
-  double* __restrict history = &t.history[0].x;
+  double* __restrict history = reinterpret_cast<double*>(t.history);
   const std::uint32_t k0 = t.k0, k1 = t.k1, p_end = t.candidates_end;
   constexpr std::size_t kPush = sizeof(Push) / sizeof(double);
   int c = 0;

@@ -16,18 +16,19 @@ inline bool touches(const CompactInput& in, std::uint32_t p) {
   return in.active[i] & in.active[j] & (in.bonded ? !in.bonded[p] : true) & (norm2(d) < rsum * rsum);
 }
 
-// The plain loop. Everything it writes goes through restrict pointers and its count is a local: a store through an
-// unqualified byte pointer (the touch flags) may alias anything, and the compiler reloaded every array's address
-// after it, for each candidate. The stores are unconditional (whether a candidate touches is as good as random in
-// a dense bed: a branch on it mispredicted).
-std::uint32_t compact_loop(const CompactInput& in, std::uint32_t p0, std::uint32_t p1, const CompactOutput& out) {
+// The plain loop over candidates [p0, p1) with the test `touches(p)`. Everything it writes goes through restrict
+// pointers and its count is a local: a store through an unqualified byte pointer (the touch flags) may alias
+// anything, and the compiler reloaded every array's address after it, for each candidate. The stores are
+// unconditional (whether a candidate touches is as good as random in a dense bed: a branch on it mispredicted).
+template <class Test>
+std::uint32_t plain_loop(const Test& touches, std::uint32_t p0, std::uint32_t p1, const CompactOutput& out) {
   std::uint32_t* __restrict ct = out.contacts;
   std::uint8_t* __restrict touch = out.touch;
   Vec3* __restrict hist = out.history;
   Vec3* __restrict rate = out.rate;
   std::uint32_t nc = 0;
   for (std::uint32_t p = p0; p < p1; ++p) {
-    const bool t = touches(in, p);
+    const bool t = touches(p);
     touch[p] = t;
     ct[nc] = p;
     nc += t;
@@ -35,19 +36,44 @@ std::uint32_t compact_loop(const CompactInput& in, std::uint32_t p0, std::uint32
   }
   return nc;
 }
+std::uint32_t compact_loop(const CompactInput& in, std::uint32_t p0, std::uint32_t p1, const CompactOutput& out) {
+  return plain_loop([&in](std::uint32_t p) { return touches(in, p); }, p0, p1, out);
+}
+// A wall candidate: the particle active and its centre closer to the plane than its radius.
+std::uint32_t wall_loop(const WallCompactInput& in, std::uint32_t q0, std::uint32_t q1, const CompactOutput& out) {
+  return plain_loop([&in](std::uint32_t q) {
+    const std::uint32_t i = in.particle[q], k = in.wall[q];
+    return in.active[i] && !(dot(in.x[i] - in.point[k], in.normal[k]) >= in.radius[i]);
+  }, q0, q1, out);
+}
+
+// What the 8-candidate loops write for candidates p .. p + 7 whose touches are the bits of t: the touch flags, the
+// touching candidates' indices packed into the contact list at ct[nc] with a compress in a register (a compress
+// straight to memory is microcoded on AMD Zen 4) and an ordinary store, and the histories (and rates, where
+// the outputs have them) zeroed; returns the new count.
+[[gnu::target("avx512f,avx512dq,avx512vl"), gnu::always_inline]] inline std::uint32_t
+pack8(__mmask8 t, std::uint32_t p, std::uint32_t nc, const CompactOutput& out) {
+  const __m256i lane = _mm256_setr_epi32(0, 1, 2, 3, 4, 5, 6, 7);
+  const __m512d zero = _mm512_setzero_pd();
+  _mm_storel_epi64(reinterpret_cast<__m128i*>(out.touch + p), _mm512_maskz_cvtepi64_epi8(0xFF, _mm512_maskz_set1_epi64(t, 1)));
+  const __m256i idx = _mm256_add_epi32(_mm256_set1_epi32(static_cast<int>(p)), lane);
+  _mm256_storeu_si256(reinterpret_cast<__m256i*>(out.contacts + nc), _mm256_maskz_compress_epi32(t, idx));
+  if (out.history) {
+    double* h = &out.history[p].x;
+    _mm512_storeu_pd(h, zero); _mm512_storeu_pd(h + 8, zero); _mm512_storeu_pd(h + 16, zero);
+    if (out.rate) {
+      double* r = &out.rate[p].x;
+      _mm512_storeu_pd(r, zero); _mm512_storeu_pd(r + 8, zero); _mm512_storeu_pd(r + 16, zero);
+    }
+  }
+  return nc + static_cast<std::uint32_t>(__builtin_popcount(t));
+}
 
 // Eight candidates per iteration: both particles' records loaded and transposed into lanes (16 loads where gathers
 // of the coordinates and radii made 64: 0.705 -> 0.596 s on the 1e4 lattice), inactive particles excluded through
-// their radius (NaN: no comparison with it holds), the touching candidates' indices packed into the contact list
-// with a compress in a register (a compress straight to memory is microcoded on AMD Zen 4) and an ordinary store.
+// their radius (NaN: no comparison with it holds).
 [[gnu::target("avx512f,avx512dq,avx512vl")]] std::uint32_t compact8(const CompactInput& in, std::uint32_t p0,
                                                                    std::uint32_t p1, const CompactOutput& out) {
-  std::uint32_t* __restrict ct = out.contacts;
-  std::uint8_t* __restrict touch = out.touch;
-  double* __restrict hist = reinterpret_cast<double*>(out.history);
-  double* __restrict rate = reinterpret_cast<double*>(out.rate);
-  const __m256i lane = _mm256_setr_epi32(0, 1, 2, 3, 4, 5, 6, 7);
-  const __m512d zero = _mm512_setzero_pd();
   std::uint32_t nc = 0;
   std::uint32_t p = p0;
   for (; p + 8 <= p1; p += 8) {
@@ -63,53 +89,18 @@ std::uint32_t compact_loop(const CompactInput& in, std::uint32_t p0, std::uint32
       const __m128i b = _mm_loadl_epi64(reinterpret_cast<const __m128i*>(in.bonded + p));
       t &= _mm512_testn_epi64_mask(_mm512_maskz_cvtepu8_epi64(0xFF, b), _mm512_maskz_cvtepu8_epi64(0xFF, b));
     }
-    _mm_storel_epi64(reinterpret_cast<__m128i*>(touch + p), _mm512_maskz_cvtepi64_epi8(0xFF, _mm512_maskz_set1_epi64(t, 1)));
-    const __m256i idx = _mm256_add_epi32(_mm256_set1_epi32(static_cast<int>(p)), lane);
-    _mm256_storeu_si256(reinterpret_cast<__m256i*>(ct + nc), _mm256_maskz_compress_epi32(t, idx));
-    nc += static_cast<std::uint32_t>(__builtin_popcount(t));
-    if (hist) {
-      double* h = hist + 3 * static_cast<std::size_t>(p);
-      _mm512_storeu_pd(h, zero); _mm512_storeu_pd(h + 8, zero); _mm512_storeu_pd(h + 16, zero);
-      if (rate) {
-        double* r = rate + 3 * static_cast<std::size_t>(p);
-        _mm512_storeu_pd(r, zero); _mm512_storeu_pd(r + 8, zero); _mm512_storeu_pd(r + 16, zero);
-      }
-    }
+    nc = pack8(t, p, nc, out);
   }
   CompactOutput rest = out;
-  rest.contacts = ct + nc;
+  rest.contacts = out.contacts + nc;
   return nc + compact_loop(in, p, p1, rest);
-}
-
-// The wall candidates, one at a time (the reference; stores unconditional, as compact_loop's).
-std::uint32_t wall_loop(const WallCompactInput& in, std::uint32_t q0, std::uint32_t q1, const CompactOutput& out) {
-  std::uint32_t* __restrict ct = out.contacts;
-  std::uint8_t* __restrict touch = out.touch;
-  Vec3* __restrict hist = out.history;
-  Vec3* __restrict rate = out.rate;
-  std::uint32_t nc = 0;
-  for (std::uint32_t q = q0; q < q1; ++q) {
-    const std::uint32_t i = in.particle[q], k = in.wall[q];
-    const bool t = in.active[i] && !(dot(in.x[i] - in.point[k], in.normal[k]) >= in.radius[i]);
-    touch[q] = t;
-    ct[nc] = q;
-    nc += t;
-    if (hist) { hist[q] = {}; if (rate) rate[q] = {}; }
-  }
-  return nc;
 }
 
 // Eight wall candidates per iteration: the particles' records and the walls' two records transposed into lanes
 // (an inactive particle's NaN radius: no comparison with it holds), the distance as the plain loop's
-// ((dx nx + dy ny) + dz nz) without fused multiply-adds, and the touching candidates packed as compact8 packs them.
+// ((dx nx + dy ny) + dz nz) without fused multiply-adds.
 [[gnu::target("avx512f,avx512dq,avx512vl")]] std::uint32_t walls8(const WallCompactInput& in, std::uint32_t q0,
                                                                  std::uint32_t q1, const CompactOutput& out) {
-  std::uint32_t* __restrict ct = out.contacts;
-  std::uint8_t* __restrict touch = out.touch;
-  double* __restrict hist = reinterpret_cast<double*>(out.history);
-  double* __restrict rate = reinterpret_cast<double*>(out.rate);
-  const __m256i lane = _mm256_setr_epi32(0, 1, 2, 3, 4, 5, 6, 7);
-  const __m512d zero = _mm512_setzero_pd();
   std::uint32_t nc = 0;
   std::uint32_t q = q0;
   for (; q + 8 <= q1; q += 8) {
@@ -122,21 +113,10 @@ std::uint32_t wall_loop(const WallCompactInput& in, std::uint32_t q0, std::uint3
                                        _mm512_mul_pd(_mm512_sub_pd(a.z, p.z), n.z));
     // active (radius not NaN) and not dist >= r (a NaN distance touches, as in the plain loop)
     const __mmask8 t = _mm512_cmp_pd_mask(a.r, a.r, _CMP_ORD_Q) & _mm512_cmp_pd_mask(dist, a.r, _CMP_NGE_UQ);
-    _mm_storel_epi64(reinterpret_cast<__m128i*>(touch + q), _mm512_maskz_cvtepi64_epi8(0xFF, _mm512_maskz_set1_epi64(t, 1)));
-    const __m256i idx = _mm256_add_epi32(_mm256_set1_epi32(static_cast<int>(q)), lane);
-    _mm256_storeu_si256(reinterpret_cast<__m256i*>(ct + nc), _mm256_maskz_compress_epi32(t, idx));
-    nc += static_cast<std::uint32_t>(__builtin_popcount(t));
-    if (hist) {
-      double* h = hist + 3 * static_cast<std::size_t>(q);
-      _mm512_storeu_pd(h, zero); _mm512_storeu_pd(h + 8, zero); _mm512_storeu_pd(h + 16, zero);
-      if (rate) {
-        double* r = rate + 3 * static_cast<std::size_t>(q);
-        _mm512_storeu_pd(r, zero); _mm512_storeu_pd(r + 8, zero); _mm512_storeu_pd(r + 16, zero);
-      }
-    }
+    nc = pack8(t, q, nc, out);
   }
   CompactOutput rest = out;
-  rest.contacts = ct + nc;
+  rest.contacts = out.contacts + nc;
   return nc + wall_loop(in, q, q1, rest);
 }
 }  // namespace
