@@ -373,7 +373,7 @@ BalanceRun run_balance(json scene, bool balance, int threads, bool begun, int la
   return r;
 }
 bool same_bits(const std::vector<Vec3>& a, const std::vector<Vec3>& b) {
-  return a.size() == b.size() && std::memcmp(a.data(), b.data(), a.size() * sizeof(Vec3)) == 0;
+  return a.size() == b.size() && (a.empty() || std::memcmp(a.data(), b.data(), a.size() * sizeof(Vec3)) == 0);
 }
 // On 1 and 2 threads, with and without begun steps, and at every kernel width this machine runs (the build's own,
 // and the 4- and 8-lane code a portable build dispatches to: each has its own pushes and totals).
