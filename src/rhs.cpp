@@ -104,8 +104,6 @@ DemSystem::DemSystem(Scene scene_in) : scene_(std::move(scene_in)), table_(build
   need_contact_forces_ = scene.simulator.save_collisions;
   // The walls' points and normals as the wall compaction reads them (neighbor/compact.hpp).
   for (const PlaneWall& wall : scene.walls) {
-    wall_point_.push_back(wall.point);
-    wall_normal_.push_back(wall.normal);
     wall_records_.push_back({wall.point.x, wall.point.y, wall.point.z, 0.0});
     wall_records_.push_back({wall.normal.x, wall.normal.y, wall.normal.z, 0.0});
   }
@@ -1100,9 +1098,7 @@ void DemSystem::sweep(const StateView& s, double h) {
         // which touch (the plain loop's test below, eight at a time where the records are filled): their indices
         // into wc, the others' histories zeroed
         const WallCompactInput wall_in{wall_pairs_.first.data(), wall_pairs_.second.data(), x, rad, act,
-                                       wall_point_.data(), wall_normal_.data(),
-                                       fast_compaction ? position_radius_.data() : nullptr,
-                                       fast_compaction ? wall_records_.data() : nullptr};
+                                       wall_records_.data(), fast_compaction ? position_radius_.data() : nullptr};
         const CompactOutput wall_out{wc, o.wall_touch.data(), history_ ? o.wall_history.data() : nullptr,
                                      hist_rate ? o.wall_rate.data() : nullptr};
         const std::uint32_t nw = compact_walls(wall_in, q0, q1, wall_out);

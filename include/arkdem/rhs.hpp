@@ -304,8 +304,7 @@ class DemSystem {
   // per thread: the damping forces and torques of the block it finishes right after its sweep (keep_damping_ false)
   std::vector<std::vector<Vec3>> thread_damping_;
   std::vector<PositionRadius> position_radius_;  // the sweep's: what the vector compaction reads
-  std::vector<Vec3> wall_point_, wall_normal_;    // per wall, and as two records per wall: the wall compaction's
-  std::vector<PositionRadius> wall_records_;
+  std::vector<PositionRadius> wall_records_;     // per wall its point and its normal: the wall compaction's
   std::size_t contact_room_ = 0;  // candidates of the largest block
   std::vector<std::size_t> thread_split_;  // thread_blocks()
   std::vector<std::size_t> split_override_;  // set_thread_blocks()

@@ -42,8 +42,10 @@ std::uint32_t compact_loop(const CompactInput& in, std::uint32_t p0, std::uint32
 // A wall candidate: the particle active and its centre closer to the plane than its radius.
 std::uint32_t wall_loop(const WallCompactInput& in, std::uint32_t q0, std::uint32_t q1, const CompactOutput& out) {
   return plain_loop([&in](std::uint32_t q) {
-    const std::uint32_t i = in.particle[q], k = in.wall[q];
-    return in.active[i] && !(dot(in.x[i] - in.point[k], in.normal[k]) >= in.radius[i]);
+    const std::uint32_t i = in.particle[q];
+    const PositionRadius& p = in.wall_records[2 * in.wall[q]];
+    const PositionRadius& n = in.wall_records[2 * in.wall[q] + 1];
+    return in.active[i] && !(dot(in.x[i] - Vec3{p.x, p.y, p.z}, Vec3{n.x, n.y, n.z}) >= in.radius[i]);
   }, q0, q1, out);
 }
 
@@ -127,7 +129,7 @@ std::uint32_t compact_walls_reference(const WallCompactInput& in, std::uint32_t 
 }
 
 std::uint32_t compact_walls(const WallCompactInput& in, std::uint32_t q0, std::uint32_t q1, const CompactOutput& out) {
-  if (compact_vectorised() && in.position_radius && in.wall_records) return walls8(in, q0, q1, out);
+  if (compact_vectorised() && in.position_radius) return walls8(in, q0, q1, out);
   return wall_loop(in, q0, q1, out);
 }
 

@@ -179,8 +179,7 @@ struct WallCandidates {
     for (std::size_t i = 0; i < n; ++i) records.push_back({x[i].x, x[i].y, x[i].z, active[i] ? radius[i] : nan});
   }
   WallCompactInput input() const {
-    return {particle.data(), wall.data(), x.data(), radius.data(), active.data(), point.data(), normal.data(),
-            records.data(), wall_records.data()};
+    return {particle.data(), wall.data(), x.data(), radius.data(), active.data(), wall_records.data(), records.data()};
   }
 };
 

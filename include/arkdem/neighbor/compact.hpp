@@ -49,18 +49,16 @@ bool compact_vectorised();
 // The same first pass over a range of the wall list: a (particle, plane wall) candidate touches where the particle is
 // active and dot(x - point, normal) < r (the centre closer to the plane than the radius). The touching candidates'
 // indices go to out.contacts, every candidate's touch flag is set and its history (and rate) zeroed. The 8-candidate
-// loop computes the distance with the plain loop's operations in its order, and reads each wall's point and normal
-// as two records of `wall_records` (point, 0 and normal, 0 per wall).
+// loop computes the distance with the plain loop's operations in its order. Both read each wall's point and normal as
+// two records of `wall_records` (point, 0 and normal, 0 per wall).
 struct WallCompactInput {
   const std::uint32_t* particle;  // per wall candidate
   const std::uint32_t* wall;
   const Vec3* x;
   const double* radius;
   const std::uint8_t* active;
-  const Vec3* point;              // per wall
-  const Vec3* normal;
+  const PositionRadius* wall_records;     // 2 per wall
   const PositionRadius* position_radius;  // as CompactInput's (null: the plain loop)
-  const PositionRadius* wall_records;     // 2 per wall (null: the plain loop)
 };
 std::uint32_t compact_walls_reference(const WallCompactInput& in, std::uint32_t q0, std::uint32_t q1,
                                       const CompactOutput& out);
