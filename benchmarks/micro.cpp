@@ -80,7 +80,8 @@ void BM_HertzMindlinKernelPack(benchmark::State& st) {
 }
 BENCHMARK(BM_HertzMindlinKernelPack);
 
-std::string peer_scene(int nx, int ny, int nz) {
+// The peer scene's material and law on a touching lattice; `balance`: simulator.energy_balance.
+std::string peer_scene(int nx, int ny, int nz, bool balance = true) {
   return R"({"materials": [{"name": "m", "density": 2500, "youngs_modulus": 1e7, "poisson_ratio": 0.3}],
     "interactions": [{"materials": ["m", "m"], "model": "hertz_mindlin", "restitution": 0.5, "sliding_friction": 0.5}],
     "generators": [{"type": "lattice", "packing": "sc", "counts": [)" +
@@ -88,7 +89,8 @@ std::string peer_scene(int nx, int ny, int nz) {
          R"(], "spacing": 1.99e-3, "origin": [1.1e-3, 1.1e-3, 1.1e-3], "radius": 1e-3, "material": "m",
       "random_velocity": {"amplitude": 0.1, "kind": "sin_hash"}}],
     "neighbor": {"skin": 5e-4},
-    "simulator": {"simulation_step": 1.7e-5, "saving_step": 1.7e-5, "end_time": 1.7e-5}})";
+    "simulator": {"simulation_step": 1.7e-5, "saving_step": 1.7e-5, "end_time": 1.7e-5, "energy_balance": )" +
+         std::string(balance ? "true" : "false") + "}}";
 }
 
 void BM_ListBuild(benchmark::State& st) {
@@ -108,14 +110,15 @@ void BM_ListBuild(benchmark::State& st) {
 }
 BENCHMARK(BM_ListBuild)->Arg(22)->Arg(46)->Unit(benchmark::kMillisecond);
 
+// Arguments: the lattice's side, and whether the scene books the energy balance (simulator.energy_balance).
 void BM_ForceSweep(benchmark::State& st) {
   const int n = static_cast<int>(st.range(0));
-  DemSystem sys(parse_scene(peer_scene(n, n, n), "bench"));  // lattice at 1.99 mm: every neighbour touches
+  DemSystem sys(parse_scene(peer_scene(n, n, n, st.range(1) != 0), "bench"));  // lattice at 1.99 mm: every neighbour touches
   for (auto _ : st) sys.compute_forces(1.7e-5);
   st.SetItemsProcessed(st.iterations() * sys.state().size());
   st.counters["contacts/particle"] = 2.0 * sys.forces().touching_pairs / sys.state().size();
 }
-BENCHMARK(BM_ForceSweep)->Arg(22)->Arg(46)->Unit(benchmark::kMillisecond);
+BENCHMARK(BM_ForceSweep)->Args({22, 1})->Args({22, 0})->Args({46, 1})->Args({46, 0})->Unit(benchmark::kMillisecond);
 
 // The sweep's compaction (neighbor/compact.hpp) over the whole candidate list of a 46^3 lattice: argument 0 the plain
 // loop, 1 the dispatched one (8 candidates at a time where the processor has AVX-512).
