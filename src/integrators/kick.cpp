@@ -254,15 +254,19 @@ KickSums kick_twice(const KickArrays& a, double c1, double c2, double drift, std
              : kick4_twice<false, false>(a, c1, c2, drift, k0, k1, chunk, parts);
 }
 
+namespace {
+template <bool Work>
+KickSums kick4_with(const KickArrays& a, double c, double drift, std::size_t k0, std::size_t k1) {
+  const bool rot = a.w != nullptr;
+  if (drift != 0)
+    return rot ? kick4<true, true, Work>(a, c, drift, k0, k1) : kick4<false, true, Work>(a, c, drift, k0, k1);
+  return rot ? kick4<true, false, Work>(a, c, 0, k0, k1) : kick4<false, false, Work>(a, c, 0, k0, k1);
+}
+}  // namespace
+
 KickSums kick(const KickArrays& a, double c, double drift, std::size_t k0, std::size_t k1) {
   if (!kick_vectorised()) return dispatch_loop(a, c, drift, k0, k1);
-  const bool rot = a.w != nullptr;
-  if (!a.fd) {
-    if (drift != 0) return rot ? kick4<true, true, false>(a, c, drift, k0, k1) : kick4<false, true, false>(a, c, drift, k0, k1);
-    return rot ? kick4<true, false, false>(a, c, 0, k0, k1) : kick4<false, false, false>(a, c, 0, k0, k1);
-  }
-  if (drift != 0) return rot ? kick4<true, true, true>(a, c, drift, k0, k1) : kick4<false, true, true>(a, c, drift, k0, k1);
-  return rot ? kick4<true, false, true>(a, c, 0, k0, k1) : kick4<false, false, true>(a, c, 0, k0, k1);
+  return a.fd ? kick4_with<true>(a, c, drift, k0, k1) : kick4_with<false>(a, c, drift, k0, k1);
 }
 
 }  // namespace arkdem
