@@ -903,21 +903,22 @@ void DemSystem::sweep(const StateView& s, double h) {
   if (thread_contacts_.size() < static_cast<std::size_t>(omp_get_max_threads()))
     thread_contacts_.resize(static_cast<std::size_t>(omp_get_max_threads()));
   if (thread_sums_.size() < thread_contacts_.size()) thread_sums_.resize(thread_contacts_.size());
+  if (thread_pending_.size() < thread_contacts_.size()) thread_pending_.resize(thread_contacts_.size());
   if (thread_walls_.size() < thread_contacts_.size()) thread_walls_.resize(thread_contacts_.size());
   if (thread_damping_.size() < thread_contacts_.size()) thread_damping_.resize(thread_contacts_.size());
   const std::vector<std::size_t>& split = thread_blocks(omp_get_max_threads());
-  // Each thread sweeps its range of blocks (thread_blocks) from the front, then takes blocks from the back of
-  // another's (a block's work is the same whoever does it), and a block is finished by the first thread to find it
-  // ready (its own and its sources' sweeps done). With fixed ranges, a barrier before the blocks that wait for
-  // another thread's, and one for the position records, the threads waited 11-17 % of their time at N = 1e4 (for
-  // the boundary block's sources, and for a core slowed by the host). Particle k's sum is the same sequence of
-  // additions either way. `generation` marks this sweep's states of the blocks.
-  if (++sweep_generation_ == 0) {  // wrapped: no block may look swept or taken by this sweep
-    for (BlockWork& bw : blocks_) bw.swept = bw.taken = bw.filled = bw.filling = 0;
+  // Each thread sweeps its range of blocks (thread_blocks): first those that push into the next thread's range,
+  // then the rest from the front; then it takes blocks from the back of another's (a block's work is the same
+  // whoever does it). A block is finished by the thread that swept it, once it is ready (its own and its sources'
+  // sweeps done). With fixed ranges, a barrier before the blocks that wait for another thread's, and one for the
+  // position records, the threads waited 11-17 % of their time at N = 1e4 (for the boundary block's sources, and
+  // for a core slowed by the host). Particle k's sum is the same sequence of additions either way. `generation`
+  // marks this sweep's states of the blocks.
+  if (++sweep_generation_ == 0) {  // wrapped: no block may look swept or filled by this sweep
+    for (BlockWork& bw : blocks_) bw.swept = bw.filled = bw.filling = 0;
     sweep_generation_ = 1;
   }
   const std::uint32_t generation = sweep_generation_;
-  std::atomic<std::size_t> finished{0};
   if (thread_ranges_.size() < static_cast<std::size_t>(omp_get_max_threads()))
     thread_ranges_.resize(static_cast<std::size_t>(omp_get_max_threads()));
   std::uint64_t* const ranges = thread_ranges_.data();  // per thread: (front << 32) | end of its blocks left
@@ -1185,40 +1186,36 @@ void DemSystem::sweep(const StateView& s, double h) {
       bw.shortened = shortened; bw.touching = touching;
       const double took = omp_get_wtime() - started;
       bw.seconds = bw.seconds > 0 ? 0.5 * (bw.seconds + took) : took;
-      // taken before it is seen swept: no other thread can be finishing it (readiness needs it swept)
-      if (own) std::atomic_ref<std::uint32_t>(bw.taken).store(generation, std::memory_order_relaxed);
       std::atomic_ref<std::uint32_t>(bw.swept).store(generation, std::memory_order_release);
       return own;
     };
-    // Finishes block b (taken by this thread), its damping forces where finalize() says.
+    // Finishes block b (swept by this thread), its damping forces where finalize() says.
     auto finish = [&](std::size_t b, Vec3* damping_of_b) {
       const double started = omp_get_wtime();
       finalize(b, damping_of_b);
       blocks_[b].seconds += 0.5 * (omp_get_wtime() - started);  // (the smoothed share of this sweep)
-      finished.fetch_add(1, std::memory_order_release);
     };
-    // Finishes the first block in [from, to) that is ready (swept, and so is every block pushing into it) and not
-    // taken by another thread; whether there was one. `scan`: up to `to`, or only while a block's sources reach back
-    // to `from` (the blocks that sweeping block `from` may have made ready).
-    auto finish_one = [&](std::size_t from, std::size_t to, bool scan) {
-      for (std::size_t b = from; b < to; ++b) {
-        BlockWork& bw = blocks_[b];
-        if (!scan && bw.first_source > from) break;
-        if (std::atomic_ref<std::uint32_t>(bw.taken).load(std::memory_order_relaxed) == generation) continue;
-        bool ready = true;
-        for (std::size_t a = bw.first_source; a <= b && ready; ++a)
-          ready = std::atomic_ref<std::uint32_t>(blocks_[a].swept).load(std::memory_order_acquire) == generation;
-        if (!ready) continue;
-        if (std::atomic_ref<std::uint32_t>(bw.taken).exchange(generation, std::memory_order_acq_rel) == generation)
-          continue;  // another thread took it first
-        finish(b, nullptr);
-        return true;
-      }
-      return false;
+    // Whether block b is ready to finish: swept, and so is every block pushing into it (or reading its particles:
+    // the same blocks).
+    auto ready = [&](std::size_t b) {
+      for (std::size_t a = blocks_[b].first_source; a <= b; ++a)
+        if (std::atomic_ref<std::uint32_t>(blocks_[a].swept).load(std::memory_order_acquire) != generation) return false;
+      return true;
     };
-    // Blocks to sweep: this thread's range from its front; once it is empty, another thread's from its back. Each
-    // block just swept is finished at once where it is ready; with nothing left to sweep, the blocks still to finish
-    // as they become ready.
+    // A block is finished by the thread that swept it (its particles' state and forces are in that core's cache),
+    // at once where it is ready, else as soon as it is: the blocks this thread swept and has not finished, in
+    // sweep order. (Finishing whichever block a thread found ready first moved 7 % of the 1e4 lattice's blocks
+    // between the cores every step, and their kicks read them back from the other core: docs/performance.md,
+    // fourteenth session.)
+    std::vector<std::size_t>& pending = thread_pending_[t];
+    pending.clear();
+    auto finish_ready = [&] {
+      std::size_t kept = 0;
+      for (std::size_t i = 0; i < pending.size(); ++i)
+        if (ready(pending[i])) finish(pending[i], nullptr); else pending[kept++] = pending[i];
+      pending.resize(kept);
+    };
+    // Blocks to sweep: this thread's range, then another thread's from its back.
     auto take = [&](std::size_t u, bool front) -> std::size_t {
       std::atomic_ref<std::uint64_t> r(ranges[u]);
       std::uint64_t cur = r.load(std::memory_order_relaxed);
@@ -1229,19 +1226,40 @@ void DemSystem::sweep(const StateView& s, double h) {
         if (r.compare_exchange_weak(cur, next, std::memory_order_relaxed)) return front ? f : e - 1;
       }
     };
+    // Blocks [from, end) of this thread's range at once (fewer where another thread took some already).
+    auto take_back = [&](std::size_t from) -> std::pair<std::size_t, std::size_t> {
+      std::atomic_ref<std::uint64_t> r(ranges[t]);
+      std::uint64_t cur = r.load(std::memory_order_relaxed);
+      for (;;) {
+        const std::uint64_t f = cur >> 32, e = cur & 0xFFFFFFFFu, lo = std::max<std::uint64_t>(f, from);
+        if (lo >= e) return {0, 0};
+        if (r.compare_exchange_weak(cur, (f << 32) | lo, std::memory_order_relaxed)) return {lo, e};
+      }
+    };
+    auto sweep_one = [&](std::size_t b) {
+      records_for(b);
+      if (sweep_block(b)) finish(b, damping);
+      else pending.push_back(b);
+      finish_ready();
+    };
+    // First the blocks of this range that push into the next thread's range (the sources of its first blocks),
+    // so that the next thread finds those ready as it sweeps them; then the range from its front. (Swept last, as
+    // in plain front-to-back order, they left the next thread's first blocks waiting to the end of the sweep.)
+    if (t + 1 < nt && balanced) {
+      std::size_t lo = b_hi;
+      for (std::size_t b = b_hi; b < split[t + 2]; ++b) lo = std::min(lo, blocks_[b].first_source);
+      const auto [c0, c1] = take_back(std::max(lo, b_lo));
+      for (std::size_t b = c0; b < c1; ++b) sweep_one(b);
+    }
     for (;;) {
       std::size_t b = take(t, true);
       for (std::size_t u = 1; b == nb && u < nt; ++u) b = take((t + u) % nt, false);
       if (b == nb) break;
-      records_for(b);
-      if (sweep_block(b)) finish(b, damping);
-      while (finish_one(b, nb, false)) {}
+      sweep_one(b);
     }
-    std::size_t low = 0;
-    while (finished.load(std::memory_order_acquire) < nb) {
-      while (low < nb && std::atomic_ref<std::uint32_t>(blocks_[low].taken).load(std::memory_order_relaxed) == generation)
-        ++low;
-      if (!finish_one(low, nb, true)) spin_pause();
+    while (!pending.empty()) {
+      finish_ready();
+      if (!pending.empty()) spin_pause();
     }
   }
   // Totals in block order.

@@ -117,8 +117,8 @@ struct BlockWork {
   double after = 0;  // the result of compute_forces' per-block pass
   std::size_t first_source = 0;  // the earliest block with a contact reaching this block's particles (set at builds)
   double seconds = 0;            // the block's sweep time, smoothed (balances the threads' block ranges)
-  // the last sweep (DemSystem's sweep generation) that swept this block, and that took it to finish (atomic_ref)
-  alignas(4) std::uint32_t swept = 0, taken = 0;
+  // the last sweep (DemSystem's sweep generation) that swept this block (atomic_ref)
+  alignas(4) std::uint32_t swept = 0;
   // the same for its particles' position records (filled, and taken to fill)
   alignas(4) std::uint32_t filled = 0, filling = 0;
   std::size_t last_target = 0;   // the last block with a particle of this block's contacts (set at builds)
@@ -299,6 +299,7 @@ class DemSystem {
   std::vector<BlockWork> blocks_;                             // per block, reused
   // per thread: the touching candidate pairs of the block it sweeps, in list order (room for contact_room_)
   std::vector<std::vector<std::uint32_t>> thread_contacts_;
+  std::vector<std::vector<std::size_t>> thread_pending_;  // per thread: blocks swept, not yet finished
   std::vector<std::vector<std::uint32_t>> thread_walls_;  // per thread: the touching wall pairs of the block being swept
   std::vector<std::vector<Push>> thread_sums_;  // per thread: the sums of the block being swept, one per particle
   // per thread: the damping forces and torques of the block it finishes right after its sweep (keep_damping_ false)
@@ -313,7 +314,7 @@ class DemSystem {
   double build_slack_ = 0;
   std::size_t rebuilds_ = 0;
   std::uint32_t sweep_generation_ = 0;
-  std::vector<std::uint64_t> thread_ranges_;  // the sweep's blocks left per thread (atomic_ref)  // sweeps so far (wrapping; BlockWork::swept and taken)
+  std::vector<std::uint64_t> thread_ranges_;  // the sweep's blocks left per thread (atomic_ref)  // sweeps so far (wrapping; BlockWork::swept and filled)
   ForceOutput out_;
   double released_ = 0;                // elastic energy of bonds when they broke
   bool need_rate_ = false;
