@@ -386,9 +386,11 @@ template <bool Energy>
 // Energy = false (a scene without the energy balance): the rows of the damping forces and torques and of the
 // energies (FD, TDI, TDJ, EN, SL, SP) are not written, and what only they need is not computed (the law is inlined:
 // its unused results are dead code); the forces, torques and histories are the same numbers.
+// Rows = false: the rows only the per-contact outputs read (FN, NN, VT: the history's rate for ARKODE, the saved
+// collision forces) are not written (the kernel's time is mostly its stores: 21 rows a contact without them).
 template <class Law, bool Rot, PackType P, bool Wall, bool Energy>
 ARKDEM_INLINE void evaluate_columns(const PairParams& pp, const Columns& col, Results& res, int count,
-                                  double h) {
+                                  double h, bool rows) {
   for (int q = 0; q < count; q += lanes_of<P>) {
     auto in = [&col, q](int k) { P a; std::memcpy(&a, &col[k][q], sizeof a); return a; };
     auto in3 = [&in](int k) { return Vec3T<P>{in(k), in(k + 1), in(k + 2)}; };
@@ -401,9 +403,9 @@ ARKDEM_INLINE void evaluate_columns(const PairParams& pp, const Columns& col, Re
     const ContactResultT<P> r = evaluate_contact<Law, Rot>(pp, g, in3(XI), h);
     auto out = [&res, q](int k, const P& a) { std::memcpy(&res[k][q], &a, sizeof a); };
     auto out3 = [&out](int k, const Vec3T<P>& a) { out(k, a.x); out(k + 1, a.y); out(k + 2, a.z); };
-    out3(F, r.force); out3(HI, r.history); out(FN, r.f_normal); out(SH, select(r.shortened, splat<P>(1.0), P{}));
+    out3(F, r.force); out3(HI, r.history); out(SH, select(r.shortened, splat<P>(1.0), P{}));
     if constexpr (Energy) { out(EN, r.energy); out3(FD, r.damping_force); out(SL, r.slip_loss); out(SP, r.slip_power); }
-    out3(NN, g.n); out3(VT, g.v_t);
+    if (rows) { out(FN, r.f_normal); out3(NN, g.n); out3(VT, g.v_t); }
     out(OV, g.overlap);
     if constexpr (Rot) {
       out3(TI, r.torque_i);
@@ -416,24 +418,24 @@ ARKDEM_INLINE void evaluate_columns(const PairParams& pp, const Columns& col, Re
 // The build's own width (SSE2 pairs on a portable build), and four lanes in an AVX2 function that a portable build
 // calls when the processor has AVX2 (the same results: lanes compute what the scalar code computes).
 template <class Law, bool Rot, bool Wall, bool Energy>
-void columns_native(const PairParams& pp, const Columns& col, Results& res, int count, double h) {
-  evaluate_columns<Law, Rot, NativePack, Wall, Energy>(pp, col, res, count, h);
+void columns_native(const PairParams& pp, const Columns& col, Results& res, int count, double h, bool rows) {
+  evaluate_columns<Law, Rot, NativePack, Wall, Energy>(pp, col, res, count, h, rows);
 }
 // `flatten` inlines every call into it, so that no pack crosses a call between this AVX2 function and the
 // default-target code of the law templates: a 32-byte vector argument is passed differently with and without AVX
 // (an -O2 sanitizer build, which left pair_geometry and tangential_force out of line, computed garbage).
 template <class Law, bool Rot, bool Wall, bool Energy>
 [[gnu::target("avx2"), gnu::flatten]] void columns_avx2(const PairParams& pp, const Columns& col, Results& res,
-                                                         int count, double h) {
-  evaluate_columns<Law, Rot, Pack4, Wall, Energy>(pp, col, res, count, h);
+                                                         int count, double h, bool rows) {
+  evaluate_columns<Law, Rot, Pack4, Wall, Energy>(pp, col, res, count, h, rows);
 }
 // Eight lanes in one AVX-512 register (and 32 registers instead of 16: the 4-lane kernel spills). With DQ and VL: a
 // comparison's mask register becomes a vector of lanes (vpmovm2q) in one instruction; with AVX-512F alone GCC
 // compared lane by lane in scalar code.
 template <class Law, bool Rot, bool Wall, bool Energy>
 [[gnu::target("avx512f,avx512dq,avx512vl"), gnu::flatten]] void columns_avx512(const PairParams& pp, const Columns& col, Results& res,
-                                                             int count, double h) {
-  evaluate_columns<Law, Rot, Pack8, Wall, Energy>(pp, col, res, count, h);
+                                                             int count, double h, bool rows) {
+  evaluate_columns<Law, Rot, Pack8, Wall, Energy>(pp, col, res, count, h, rows);
 }
 // Whether this build can dispatch to the 4-lane AVX2 or 8-lane AVX-512 kernel on this processor: only where it is
 // wider than the build's own width, and not without optimisation (no inlining at -O0, so `flatten` could not keep
@@ -1033,7 +1035,7 @@ void DemSystem::sweep(const StateView& s, double h) {
             for (int k = 0; k < 3; ++k) { col[VI + k][c] = v[i][k]; col[VJ + k][c] = v[j][k]; col[XI + k][c] = hist[k]; }
             if constexpr (Rot) for (int k = 0; k < 3; ++k) { col[WI + k][c] = w[i][k]; col[WJ + k][c] = w[j][k]; }
           }
-          columns(pp0, col, res, mp, h);
+          columns(pp0, col, res, mp, h, hist_rate || want_forces);
           if (lanes == 8) {
             if (energy) add_totals8<true>(totals, c0, m, res, col); else add_totals8<false>(totals, c0, m, res, col);
           } else {
@@ -1122,7 +1124,7 @@ void DemSystem::sweep(const StateView& s, double h) {
             }
             col[RI][c] = dot(x[i] - wall.point, wall.normal); col[RJ][c] = rad[i]; col[MI][c] = mass[i];
           }
-          columns(pw, col, res, mp, h);
+          columns(pw, col, res, mp, h, hist_rate || want_forces);
           for (int c = 0; c < m; ++c) {
             const std::uint32_t q = wc[c0 + c], i = wall_pairs_.first[q];
             auto R3 = [&res, c](int k) { return Vec3{res[k][c], res[k + 1][c], res[k + 2][c]}; };
