@@ -14,6 +14,9 @@
 #   second table and chart (..._nobalance.csv / .png, beside a copy of the LIGGGHTS rows). The report says which.
 #   ARKDEM_BENCH_TAG=name (environment) adds _name to the output files, so that runs of different sizes or builds
 #   do not overwrite each other.
+# Prints the cores' cache-line round trip before and after the runs (benchmarks/core_latency.cpp; in the report's
+# label): on this virtual machine it moves between about 110 and 400 ns with the host's placement of the vCPUs,
+# and the two-thread figures with it.
 # Writes out/performance/liggghts_compare[_TAG].csv and the chart out/performance/liggghts_compare[_TAG].png.
 set -euo pipefail
 cd "$(dirname "$0")/../.."
@@ -48,6 +51,13 @@ trap 'rm -rf "$tmp"' EXIT
 # processor has it)
 /usr/bin/python3 studies/performance/peer_scene.py 2 2 2 1 verlet > "$tmp/probe.json"
 lanes=$("$exe" run "$tmp/probe.json" -o "$tmp/probe.h5" | sed -n 's/.*contact kernel \([0-9]*\) lane.*/\1/p')
+# the cores' cache-line round trip (benchmarks/core_latency.cpp): where the host put the two vCPUs, which the
+# two-thread figures depend on; measured before and after the runs
+latency_exe=build/$build/benchmarks/arkdem_core_latency
+[ -x "$latency_exe" ] || cmake --build --preset "$build" -j"$(nproc)" --target arkdem_core_latency >/dev/null
+round_trip() { "$latency_exe" | sed -n 's/^core-to-core round trip: \([0-9n/a]*\).*/\1/p'; }
+trip_before=$(round_trip)
+echo "core-to-core round trip before the runs: $trip_before ns"
 base_label="$label, contact kernel of $lanes lanes"
 label="$base_label, energy balance $([ "$balance" = both ] && echo on || echo "$balance")"
 echo "arkdem: $exe, $label"
@@ -100,6 +110,11 @@ for size in "${sizes[@]}"; do
     done
   done
 done
+trip_after=$(round_trip)
+echo "core-to-core round trip after the runs: $trip_after ns"
+trips="core round trip $trip_before / $trip_after ns"
+label="$label, $trips"
+base_label="$base_label, $trips"
 /usr/bin/python3 studies/performance/compare_report.py "$csv" "$stem.png" "$label"
 if [ "$balance" = both ]; then
   echo
