@@ -1,6 +1,7 @@
 #include "arkdem/neighbor/cell_grid.hpp"
 
 #include <algorithm>
+#include <bit>
 #include <cmath>
 #include <limits>
 #include <omp.h>
@@ -298,22 +299,54 @@ void build_pairs_cell_grid(const std::vector<Vec3>& x, const std::vector<double>
   ws.last_total = total;
 }
 
+void build_wall_pairs_reference(const std::vector<Vec3>& x, const std::vector<double>& radius,
+                                const std::vector<std::uint8_t>& active, const std::vector<PlaneWall>& walls, double skin,
+                                PairList& out) {
+  out.clear();
+  for (std::size_t i = 0; i < x.size(); ++i)
+    for (std::size_t w = 0; w < walls.size(); ++w)
+      if (active[i] && dot(x[i] - walls[w].point, walls[w].normal) < radius[i] + skin) {
+        out.first.push_back(static_cast<std::uint32_t>(i));
+        out.second.push_back(static_cast<std::uint32_t>(w));
+      }
+}
+
+namespace {
+// Bit w of mask[k] set where particle i0 + k is active and nearer wall w than its radius plus the skin (the
+// reference's test: its operations in its order), for up to 64 walls. The walls' loop outside the particles', so
+// that a wall's numbers stay in registers (the test per particle and wall, reading the walls each time, was 13 % of
+// the 1e4 lattice's rebuilds on one thread).
+void wall_masks(const Vec3* x, const double* radius, const std::uint8_t* active, const PlaneWall* walls,
+                std::size_t nw, double skin, std::size_t i0, std::size_t i1, std::uint64_t* mask) {
+  for (std::size_t i = i0; i < i1; ++i) mask[i - i0] = 0;
+  for (std::size_t w = 0; w < nw; ++w) {
+    const Vec3 p = walls[w].point, nrm = walls[w].normal;
+    const std::uint64_t bit = std::uint64_t{1} << w;
+    for (std::size_t i = i0; i < i1; ++i)
+      mask[i - i0] |= dot(x[i] - p, nrm) < radius[i] + skin ? bit : 0;
+  }
+  for (std::size_t i = i0; i < i1; ++i)
+    if (!active[i]) mask[i - i0] = 0;
+}
+}  // namespace
+
 void build_wall_pairs(const std::vector<Vec3>& x, const std::vector<double>& radius,
                       const std::vector<std::uint8_t>& active, const std::vector<PlaneWall>& walls, double skin,
                       PairList& out) {
-  // Chunks of particles in parallel: counted, then written at their offsets (the serial loop's order).
   const std::size_t n = x.size(), nw = walls.size();
+  if (nw > 64) { build_wall_pairs_reference(x, radius, active, walls, skin, out); return; }
+  // Chunks of particles in parallel: each chunk's masks (on the stack) counted, then formed again and written at the
+  // chunk's offset in (particle, wall) order: the reference's list.
   constexpr std::size_t kChunk = 1024;
   const std::size_t nc = (n + kChunk - 1) / kChunk;
-  auto near = [&](std::size_t i, std::size_t w) {
-    return active[i] && dot(x[i] - walls[w].point, walls[w].normal) < radius[i] + skin;
-  };
   std::vector<std::size_t> at(nc + 1, 0);
 #pragma omp parallel for schedule(static) if (n >= 2 * kChunk)
   for (std::size_t c = 0; c < nc; ++c) {
+    std::uint64_t mask[kChunk];
+    const std::size_t i0 = c * kChunk, i1 = std::min(n, i0 + kChunk);
+    wall_masks(x.data(), radius.data(), active.data(), walls.data(), nw, skin, i0, i1, mask);
     std::size_t m = 0;
-    for (std::size_t i = c * kChunk, e = std::min(n, i + kChunk); i < e; ++i)
-      for (std::size_t w = 0; w < nw; ++w) m += near(i, w);
+    for (std::size_t k = 0; k < i1 - i0; ++k) m += static_cast<std::size_t>(std::popcount(mask[k]));
     at[c + 1] = m;
   }
   for (std::size_t c = 0; c < nc; ++c) at[c + 1] += at[c];
@@ -321,14 +354,17 @@ void build_wall_pairs(const std::vector<Vec3>& x, const std::vector<double>& rad
   out.second.resize(at[nc]);
 #pragma omp parallel for schedule(static) if (n >= 2 * kChunk)
   for (std::size_t c = 0; c < nc; ++c) {
+    if (at[c + 1] == at[c]) continue;
+    std::uint64_t mask[kChunk];
+    const std::size_t i0 = c * kChunk, i1 = std::min(n, i0 + kChunk);
+    wall_masks(x.data(), radius.data(), active.data(), walls.data(), nw, skin, i0, i1, mask);
     std::size_t q = at[c];
-    for (std::size_t i = c * kChunk, e = std::min(n, i + kChunk); i < e; ++i)
-      for (std::size_t w = 0; w < nw; ++w)
-        if (near(i, w)) {
-          out.first[q] = static_cast<std::uint32_t>(i);
-          out.second[q] = static_cast<std::uint32_t>(w);
-          ++q;
-        }
+    for (std::size_t k = 0; k < i1 - i0; ++k)
+      for (std::uint64_t bits = mask[k]; bits; bits &= bits - 1) {
+        out.first[q] = static_cast<std::uint32_t>(i0 + k);
+        out.second[q] = static_cast<std::uint32_t>(std::countr_zero(bits));
+        ++q;
+      }
   }
 }
 

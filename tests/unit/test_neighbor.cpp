@@ -78,6 +78,36 @@ TEST(Neighbor, WallCandidatesAndHistoryTransfer) {
   EXPECT_EQ(new_h[2].x, 0);
 }
 
+TEST(Neighbor, WallCandidatesAreTheReferenceLoop) {
+  // The masked, chunked build against the plain double loop (every active particle nearer a wall than r + skin, in
+  // particle-then-wall order): random polydisperse particles (5 % inactive) in a box bounded by six planes and cut
+  // by two oblique ones, several chunks of 1024 (the parallel passes), and particles placed exactly at r + skin
+  // from the floor (not candidates: the test is strict).
+  std::vector<Vec3> x; std::vector<double> r; std::vector<std::uint8_t> a;
+  random_set(5000, 1e-4, 1e-3, 0.01, 23, x, r, a);
+  const double skin = 5e-5;
+  for (std::size_t i = 0; i < 200; ++i) x[i].z = r[i] + skin;  // on the floor's boundary (counted below)
+  std::vector<PlaneWall> walls{{{0, 0, 0}, {0, 0, 1}, kRigidMaterial},     {{0, 0, 0.01}, {0, 0, -1}, kRigidMaterial},
+                               {{0, 0, 0}, {1, 0, 0}, kRigidMaterial},     {{0.01, 0, 0}, {-1, 0, 0}, kRigidMaterial},
+                               {{0, 0, 0}, {0, 1, 0}, kRigidMaterial},     {{0, 0.01, 0}, {0, -1, 0}, kRigidMaterial},
+                               {{0.005, 0.005, 0.005}, {0.6, 0.8, 0}, kRigidMaterial},
+                               {{0.002, 0.003, 0.004}, {0, 0.6, -0.8}, kRigidMaterial}};
+  std::size_t on_boundary = 0;
+  for (std::size_t i = 0; i < 200; ++i) on_boundary += dot(x[i] - walls[0].point, walls[0].normal) == r[i] + skin;
+  ASSERT_GT(on_boundary, 100u);  // most of them land exactly on it
+  const int before = omp_get_max_threads();
+  for (int threads : {1, 2}) {
+    omp_set_num_threads(threads);
+    PairList fast, slow;
+    build_wall_pairs(x, r, a, walls, skin, fast);
+    build_wall_pairs_reference(x, r, a, walls, skin, slow);
+    EXPECT_GT(slow.size(), 500u);
+    EXPECT_EQ(fast.first, slow.first);
+    EXPECT_EQ(fast.second, slow.second);
+  }
+  omp_set_num_threads(before);
+}
+
 TEST(Neighbor, PeriodicCellGridEqualsBruteForce) {
   for (auto axes : {std::array<bool, 3>{true, true, false}, std::array<bool, 3>{true, true, true},
                     std::array<bool, 3>{false, false, true}}) {

@@ -39,10 +39,15 @@ void build_pairs_cell_grid(const std::vector<Vec3>& x, const std::vector<double>
 void build_pairs_brute_force(const std::vector<Vec3>& x, const std::vector<double>& radius,
                              const std::vector<std::uint8_t>& active, double skin, PairList& out,
                              const PeriodicBox& box = {});
-// Wall candidates: first = particle, second = wall index.
+// Wall candidates: first = particle, second = wall index; every active particle nearer a wall than its radius plus
+// the skin, in (particle, wall) order. The reference is the plain double loop; the fast build tests a chunk's
+// particles wall by wall into bit masks (up to 64 walls; more take the reference), in parallel.
 void build_wall_pairs(const std::vector<Vec3>& x, const std::vector<double>& radius,
                       const std::vector<std::uint8_t>& active, const std::vector<PlaneWall>& walls, double skin,
                       PairList& out);
+void build_wall_pairs_reference(const std::vector<Vec3>& x, const std::vector<double>& radius,
+                                const std::vector<std::uint8_t>& active, const std::vector<PlaneWall>& walls,
+                                double skin, PairList& out);
 
 // Copies history from an old sorted list to a new sorted one for the pairs present in both; others start at 0.
 void transfer_history(const PairList& old_list, const std::vector<Vec3>& old_history, const PairList& new_list,
