@@ -387,7 +387,8 @@ template <bool Energy>
 // energies (FD, TDI, TDJ, EN, SL, SP) are not written, and what only they need is not computed (the law is inlined:
 // its unused results are dead code); the forces, torques and histories are the same numbers.
 // Rows = false: the rows only the per-contact outputs read (FN, NN, VT: the history's rate for ARKODE, the saved
-// collision forces) are not written (the kernel's time is mostly its stores: 21 rows a contact without them).
+// collision forces) are not written (7 of the 21 rows a contact without the energy balance; 1e4 bed on one thread
+// 2 % faster).
 template <class Law, bool Rot, PackType P, bool Wall, bool Energy>
 ARKDEM_INLINE void evaluate_columns(const PairParams& pp, const Columns& col, Results& res, int count,
                                   double h, bool rows) {
@@ -974,6 +975,12 @@ void DemSystem::sweep(const StateView& s, double h) {
         }
       }
     };
+    // Whether every block other than b that pushes into block b (or reads its particles: the same blocks) is swept.
+    auto sources_swept = [&](std::size_t b) {
+      for (std::size_t a = blocks_[b].first_source; a < b; ++a)
+        if (std::atomic_ref<std::uint32_t>(blocks_[a].swept).load(std::memory_order_acquire) != generation) return false;
+      return true;
+    };
     auto sweep_block = [&](std::size_t b) {
       const double started = omp_get_wtime();
       const std::size_t k0 = b * block_, k1 = std::min(n, k0 + block_);
@@ -1162,10 +1169,8 @@ void DemSystem::sweep(const StateView& s, double h) {
       }
       // Whether this thread finishes the block right here: where every block pushing into it is swept (on one
       // thread, every block) and the evaluation lets its damping forces stay in this thread's buffer (the other
-      // blocks are finished from the arrays, by whichever thread finds them ready).
-      bool own = damping != nullptr;
-      for (std::size_t a = bw.first_source; a < b && own; ++a)
-        own = std::atomic_ref<std::uint32_t>(blocks_[a].swept).load(std::memory_order_acquire) == generation;
+      // blocks are finished later, by this thread too, from the arrays).
+      const bool own = damping != nullptr && sources_swept(b);
       // The block's sums into the force arrays, its damping ones into the buffer where it is finished here (the
       // pushes queued for its particles are added when it is finished): 48 of the 96 bytes a particle that the flush
       // stores into arrays which, at 1e4 particles, do not stay in L2 from one step to the next (the gain on the 1e4
@@ -1197,12 +1202,10 @@ void DemSystem::sweep(const StateView& s, double h) {
       finalize(b, damping_of_b);
       blocks_[b].seconds += 0.5 * (omp_get_wtime() - started);  // (the smoothed share of this sweep)
     };
-    // Whether block b is ready to finish: swept, and so is every block pushing into it (or reading its particles:
-    // the same blocks).
+    // Whether block b is ready to finish: swept, and so is every block pushing into it.
     auto ready = [&](std::size_t b) {
-      for (std::size_t a = blocks_[b].first_source; a <= b; ++a)
-        if (std::atomic_ref<std::uint32_t>(blocks_[a].swept).load(std::memory_order_acquire) != generation) return false;
-      return true;
+      return std::atomic_ref<std::uint32_t>(blocks_[b].swept).load(std::memory_order_acquire) == generation &&
+             sources_swept(b);
     };
     // A block is finished by the thread that swept it (its particles' state and forces are in that core's cache),
     // at once where it is ready, else as soon as it is: the blocks this thread swept and has not finished, in
