@@ -313,8 +313,8 @@ class DemSystem {
   std::vector<Vec3f> x_at_build_;
   double build_slack_ = 0;
   std::size_t rebuilds_ = 0;
-  std::uint32_t sweep_generation_ = 0;
-  std::vector<std::uint64_t> thread_ranges_;  // the sweep's blocks left per thread (atomic_ref)  // sweeps so far (wrapping; BlockWork::swept and filled)
+  std::uint32_t sweep_generation_ = 0;         // sweeps so far (wrapping; BlockWork::swept and filled)
+  std::vector<std::uint64_t> thread_ranges_;  // the sweep's blocks left per thread (atomic_ref)
   ForceOutput out_;
   double released_ = 0;                // elastic energy of bonds when they broke
   bool need_rate_ = false;
