@@ -77,12 +77,17 @@ struct ForceOutput {
 };
 
 // Particles per block of the force sweep: fixed for a system (so that results do not depend on the thread count),
-// larger for large systems. Contacts whose second particle lies in a later block go through a queue; in a bed of
-// 1e5 particles the next layer is ~2500 particles on, so with 1024-particle blocks nearly every such push was
-// queued: 4096 measured 10 % faster on one thread and 29 % on two (dense 1e5 bed). Small systems keep 1024 so that
-// two threads still get several blocks each.
+// larger for large systems. Contacts whose second particle lies in a later block go through a queue (a push written
+// out and read back when that block is finished), and a block boundary is crossed by about a layer of particles'
+// contacts whatever the block size, so the queued pushes fall as 1 / block size. In a bed of 1e5 particles the next
+// layer is ~2500 particles on: 1024 -> 4096 measured 10 % faster on one thread and 29 % on two (third session), and
+// 4096 -> 16384 another 7-8 % on one and two threads (the pushes' loop 36 % less time; fifteenth session,
+// docs/performance.md; 32768 no faster, and 8192 slower than both 4096 and 16384 on a 70 560-particle lattice).
+// The block's sums (96 bytes a particle, per thread) are 1.5 MB then: 3 bytes per particle more at 1e6 on two
+// threads. Small systems keep 1024 so that two threads still get several blocks each (2048 at 1e4: 20 % slower on
+// two threads).
 // Powers of two (after_build() finds a particle's block with a shift).
-inline std::size_t sweep_block_size(std::size_t n) { return n >= 65536 ? 4096 : 1024; }
+inline std::size_t sweep_block_size(std::size_t n) { return n >= 65536 ? 16384 : 1024; }
 
 // Re-ordering of the particles in memory by cell (neighbor/reorder.hpp), unless the scene says otherwise
 // (`"neighbor": {"reorder_every": K}`): from this many particles on (below, a system fits in cache and its user
