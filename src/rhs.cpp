@@ -560,6 +560,13 @@ inline Push push_on_j(const Results& res, int c) {
 // The same from one contact's result (the reference loop, walls).
 inline Push push_on_i(const ContactResult& r) { return {r.force, r.damping_force, r.torque_i, r.damping_torque_i}; }
 inline Push push_on_j(const ContactResult& r) { return {-r.force, -r.damping_force, r.torque_j, r.damping_torque_j}; }
+// A push written into the queue at q in the layout of queue_stride() (what the layout leaves out is not read).
+inline void enqueue(double* q, const Push& c, bool rot, bool energy) {
+  auto put = [q](std::size_t at, const Vec3& a) { q[at] = a.x; q[at + 1] = a.y; q[at + 2] = a.z; };
+  put(0, c.f);
+  if (energy) put(3, c.fd);
+  if (rot) { put(energy ? 6 : 4, c.t); if (energy) put(9, c.td); }
+}
 // Where the pushes of a chunk of contacts go: particle i's to its block sum; particle j's to its block sum, or to the
 // block's queue where j is in a later block.
 struct PushTargets {
@@ -568,7 +575,7 @@ struct PushTargets {
   const std::uint32_t* second;
   Push* sums;                     // the block's sums, sums[k - k0] for particle k
   std::uint32_t k0, k1;
-  Push* queue;                    // room for every contact of the chunk beyond `queued`
+  double* queue;                  // room for every contact of the chunk beyond `queued` (queue_stride() each)
   std::uint32_t* queue_to;
   Vec3* history;                  // the new tangential histories, per candidate
   std::uint32_t candidates_end;   // the block's last candidate + 1; 0 where the compaction zeroed no histories
@@ -582,7 +589,10 @@ std::size_t push_plain(const Results& res, int c0, int m, const PushTargets& t, 
     add_to<Rot>(t.sums[t.first[p] - t.k0], push_on_i<Rot, Energy>(res, c));
     const std::uint32_t j = t.second[p];
     if (j < t.k1) add_to<Rot>(t.sums[j - t.k0], push_on_j<Rot, Energy>(res, c));
-    else { t.queue[queued] = push_on_j<Rot, Energy>(res, c); t.queue_to[queued++] = j; }
+    else {
+      enqueue(t.queue + queue_stride(Rot, Energy) * queued, push_on_j<Rot, Energy>(res, c), Rot, Energy);
+      t.queue_to[queued++] = j;
+    }
   }
   return queued;
 }
@@ -611,7 +621,7 @@ ARKDEM_INLINE std::size_t push_rows(const Results& res, int m, const PushTargets
   // (pointers from the arrays, not from a first member: GCC bounds a member's address by the member's size and
   // warned, wrongly, that the 32-byte stores overflow it)
   double* __restrict sums = reinterpret_cast<double*>(t.sums);
-  double* __restrict queue = reinterpret_cast<double*>(t.queue);
+  double* __restrict queue = t.queue;
   std::uint32_t* __restrict queue_to = t.queue_to;
   double* __restrict history = reinterpret_cast<double*>(t.history);
   const std::uint32_t k0 = t.k0, k1 = t.k1, p_end = t.candidates_end;
@@ -651,11 +661,15 @@ ARKDEM_INLINE std::size_t push_rows(const Results& res, int m, const PushTargets
         store4(sj, load4(sj) - i0[l]);  // x + (-y) and x - y are the same IEEE result
         store4(sj + 4, load4(sj + 4) + j1[l]);
         if constexpr (Rot) store4(sj + 8, load4(sj + 8) + j2[l]);
-      } else {
-        double* q = queue + kPush * queued;
-        store4(q, -i0[l]);
-        store4(q + 4, j1[l]);
-        if constexpr (Rot) store4(q + 8, j2[l]);  // (without rotation nothing reads a push's torques)
+      } else {  // the layout of queue_stride()
+        double* q = queue + queue_stride(Rot, Energy) * queued;
+        store4(q, -i0[l]);  // f (and fd.x)
+        if constexpr (Energy) {
+          store4(q + 4, j1[l]);  // fd.y fd.z (and t.x t.y)
+          if constexpr (Rot) store4(q + 8, j2[l]);  // t.z td
+        } else if constexpr (Rot) {
+          store4(q + 4, __builtin_shufflevector(j1[l], j2[l], 2, 3, 4, 5));  // t
+        }
         queue_to[queued++] = j;
       }
     }
@@ -849,6 +863,7 @@ void DemSystem::sweep(const StateView& s, double h) {
   // Without the energy balance the vector paths skip the damping forces' and energies' rows, and no damping force
   // or torque is stored (energies() reports NaN for what they would book; the plain paths compute them, unused).
   const bool energy = scene_.simulator.energy_balance;
+  const std::size_t stride = queue_stride(Rot, energy);  // doubles per queued push
   // (3) + (4) for block b, once every block that pushes into it (or reads its particles: the same blocks) is done.
   // `damping`: where the block's damping forces and torques are (null: the force arrays; else [0, block_) and
   // [block_, 2 block_) of a thread's buffer).
@@ -861,13 +876,14 @@ void DemSystem::sweep(const StateView& s, double h) {
     for (std::size_t src = bw.first_source; src < b; ++src) {
       const BlockWork& from = blocks_[src];
       const std::uint32_t* to = from.push_to.data();
-      for (std::size_t e = 0, ne = from.queued; e < ne; ++e) {
+      const double* q = from.push.empty() ? nullptr : from.push.data()->d;
+      for (std::size_t e = 0, ne = from.queued; e < ne; ++e, q += stride) {
         if (to[e] < k0 || to[e] >= k1) continue;
-        const Push& c = from.push[e];
         const std::size_t k = to[e];
-        o.force[k] += c.f;
-        if (fd) fd[k - k0] += c.fd;
-        if constexpr (Rot) { o.torque[k] += c.t; if (td) td[k - k0] += c.td; }
+        auto at = [q](std::size_t off) { return Vec3{q[off], q[off + 1], q[off + 2]}; };
+        o.force[k] += at(0);
+        if (fd) fd[k - k0] += at(3);
+        if constexpr (Rot) { o.torque[k] += at(energy ? 6 : 4); if (td) td[k - k0] += at(9); }
       }
     }
     // (4) For the RK path only the dissipation rate of the viscous and rolling forces; `after`; the finiteness
@@ -987,8 +1003,11 @@ void DemSystem::sweep(const StateView& s, double h) {
       BlockWork& bw = blocks_[b];
       std::size_t queued = 0;
       // room in the queue for `more` pushes (it only grows)
-      auto queue_room = [&bw, &queued](std::size_t more) {
-        if (bw.push.size() < queued + more) { bw.push.resize(2 * (queued + more)); bw.push_to.resize(2 * (queued + more)); }
+      auto queue_room = [&bw, &queued, stride](std::size_t more) {
+        if (bw.push_to.size() < queued + more || bw.push.size() * 8 < (queued + more) * stride) {
+          bw.push_to.resize(2 * (queued + more));
+          bw.push.resize((bw.push_to.size() * stride + 7) / 8);
+        }
       };
       // The block's contact totals (ContactTotals: its lanes), then its walls' in wall order.
       ContactTotals totals;
@@ -1058,7 +1077,7 @@ void DemSystem::sweep(const StateView& s, double h) {
           // Their new histories and pushes, in contact order (the same sums either way: push_avx2's comment).
           queue_room(static_cast<std::size_t>(m));
           const PushTargets targets{ct + c0, first, second, sums, static_cast<std::uint32_t>(k0), static_cast<std::uint32_t>(k1),
-                                    bw.push.data(), bw.push_to.data(), o.pair_history.data(), history_ ? p1 : 0};
+                                    bw.push.data()->d, bw.push_to.data(), o.pair_history.data(), history_ ? p1 : 0};
           queued = pushes(res, m, targets, queued);
         }
       }
@@ -1077,7 +1096,7 @@ void DemSystem::sweep(const StateView& s, double h) {
           // Particle i is this block's; j gets the reaction, directly or through the queue.
           add_to<Rot>(sums[i - k0], push_on_i(r));
           if (j < k1) add_to<Rot>(sums[j - k0], push_on_j(r));
-          else { queue_room(1); bw.push[queued] = push_on_j(r); bw.push_to[queued++] = j; }
+          else { queue_room(1); enqueue(bw.push.data()->d + stride * queued, push_on_j(r), Rot, energy); bw.push_to[queued++] = j; }
         }
       }
       bw.touching_pairs = nc;

@@ -105,18 +105,26 @@ struct BondEnds {
   std::uint32_t i, j;
 };
 
-// What contacts add to a particle: force, its dissipative part, torque, its dissipative part. One contact's push on
-// a particle of a later block waits in its block's queue and is applied when that block is finished, in block
-// order; a block sums its own particles' pushes in such records too (12 doubles, 32-byte aligned, so that the
-// vector sweep adds them as three 4-lane or one 8-lane and one 4-lane register).
+// What contacts add to a particle: force, its dissipative part, torque, its dissipative part. A block sums its own
+// particles' pushes in such records (12 doubles, 32-byte aligned, so that the vector sweep adds them as three 4-lane
+// or one 8-lane and one 4-lane register).
 struct alignas(32) Push {
   Vec3 f, fd, t, td;
+};
+// One contact's push on a particle of a later block waits in its block's queue and is applied when that block is
+// finished, in block order. A queued push holds only what is read: f (offset 0), fd where the energy balance is
+// booked (3), t where the particles rotate (6 with the balance, 4 without) and td with both (9); padded to 4, 8 or
+// 12 doubles, so that the vector sweep stores whole 4-lane registers and, without the balance, a rotating push is
+// one 64-byte line (96 before: the queue is what crosses from one thread's blocks to the other's each step).
+constexpr std::size_t queue_stride(bool rot, bool energy) { return energy ? (rot ? 12 : 8) : (rot ? 8 : 4); }
+struct alignas(64) QueueLine {
+  double d[8];
 };
 
 // Per-block working set of the force sweep, reused from one evaluation to the next (grown at rebuilds only).
 struct BlockWork {
   std::vector<std::uint32_t> push_to;   // particle each queued push goes to (the first `queued` entries; the
-  std::vector<Push> push;               // vectors only grow)
+  std::vector<QueueLine> push;          // vectors only grow); the pushes, queue_stride() doubles each
   std::size_t queued = 0;
   double elastic = 0, slip = 0, slip_power = 0, power = 0;
   double after = 0;  // the result of compute_forces' per-block pass
