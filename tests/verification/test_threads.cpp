@@ -73,6 +73,37 @@ TEST(Threads, OneAndTwoThreadsBitwiseIdentical) {
   EXPECT_TRUE(same_bits(one.w, two.w));
 }
 
+// From 65 536 particles on the sweep's blocks are 16 384 particles (sweep_block_size): a 70 304-particle frictional
+// lattice against a wall, with and without the energy balance (the queued pushes' two layouts, queue_stride), is
+// bitwise the same at 1 and 2 threads.
+TEST(Threads, LargeBlocksOneAndTwoThreadsBitwiseIdentical) {
+  const int before = omp_get_max_threads();
+  json j = frictional_walled_lattices(5, 6, 30);
+  j["generators"] = {j["generators"][0]};
+  j["generators"][0]["counts"] = {26, 26, 26};
+  for (const bool balance : {true, false}) {
+    j["simulator"]["energy_balance"] = balance;
+    auto run = [&j](int threads) {
+      omp_set_num_threads(threads);
+      Simulator s(make_scene(j));
+      EXPECT_EQ(s.system().state().size(), 70304u);
+      EXPECT_EQ(s.system().block_size(), 16384u);
+      std::size_t most = 0;
+      while (!s.finished()) {
+        EXPECT_FALSE(s.step());
+        most = std::max(most, s.system().forces().touching);
+      }
+      EXPECT_GT(most, 100000u);
+      return s.system().state();
+    };
+    const State one = run(1), two = run(2);
+    EXPECT_TRUE(same_bits(one.x, two.x)) << balance;
+    EXPECT_TRUE(same_bits(one.v, two.v)) << balance;
+    EXPECT_TRUE(same_bits(one.w, two.w)) << balance;
+  }
+  omp_set_num_threads(before);
+}
+
 // A large system releases its old neighbour list and the sweep's position records at every rebuild (peak memory,
 // DemSystem::release_lists_from): the trajectory is bitwise the one that keeps them, at 1 and 2 threads.
 TEST(Threads, ReleasingTheListsAtRebuildsChangesNothing) {
