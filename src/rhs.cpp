@@ -535,12 +535,6 @@ template <bool Rot>
   }
 }
 
-// Adds a push to a block sum (a particle of the block being swept).
-template <bool Rot>
-inline void add_to(Push& a, const Push& c) {
-  a.f += c.f; a.fd += c.fd;
-  if constexpr (Rot) { a.t += c.t; a.td += c.td; }
-}
 // What contact c of the result columns pushes on particle i and on particle j (Energy = false: no damping parts,
 // their rows were not written).
 template <bool Rot, bool Energy = true>
@@ -560,12 +554,19 @@ inline Push push_on_j(const Results& res, int c) {
 // The same from one contact's result (the reference loop, walls).
 inline Push push_on_i(const ContactResult& r) { return {r.force, r.damping_force, r.torque_i, r.damping_torque_i}; }
 inline Push push_on_j(const ContactResult& r) { return {-r.force, -r.damping_force, r.torque_j, r.damping_torque_j}; }
-// A push written into the queue at q in the layout of queue_stride() (what the layout leaves out is not read).
+// A push written into the queue at q in the layout of push_stride() (what the layout leaves out is not read), and
+// added to a packed sum at s (component by component, as Push's own additions).
 inline void enqueue(double* q, const Push& c, bool rot, bool energy) {
   auto put = [q](std::size_t at, const Vec3& a) { q[at] = a.x; q[at + 1] = a.y; q[at + 2] = a.z; };
   put(0, c.f);
   if (energy) put(3, c.fd);
-  if (rot) { put(energy ? 6 : 4, c.t); if (energy) put(9, c.td); }
+  if (rot) { put(push_torque_at(energy), c.t); if (energy) put(9, c.td); }
+}
+inline void add_packed(double* s, const Push& c, bool rot, bool energy) {
+  auto add = [s](std::size_t at, const Vec3& a) { s[at] += a.x; s[at + 1] += a.y; s[at + 2] += a.z; };
+  add(0, c.f);
+  if (energy) add(3, c.fd);
+  if (rot) { add(push_torque_at(energy), c.t); if (energy) add(9, c.td); }
 }
 // Where the pushes of a chunk of contacts go: particle i's to its block sum; particle j's to its block sum, or to the
 // block's queue where j is in a later block.
@@ -573,9 +574,9 @@ struct PushTargets {
   const std::uint32_t* contacts;  // the chunk's candidate indices
   const std::uint32_t* first;
   const std::uint32_t* second;
-  Push* sums;                     // the block's sums, sums[k - k0] for particle k
+  double* sums;                   // the block's sums, packed: particle k's at push_stride() (k - k0)
   std::uint32_t k0, k1;
-  double* queue;                  // room for every contact of the chunk beyond `queued` (queue_stride() each)
+  double* queue;                  // room for every contact of the chunk beyond `queued` (push_stride() each)
   std::uint32_t* queue_to;
   Vec3* history;                  // the new tangential histories, per candidate
   std::uint32_t candidates_end;   // the block's last candidate + 1; 0 where the compaction zeroed no histories
@@ -586,24 +587,25 @@ std::size_t push_plain(const Results& res, int c0, int m, const PushTargets& t, 
   for (int c = c0; c < m; ++c) {
     const std::uint32_t p = t.contacts[c];
     t.history[p] = {res[HI][c], res[HI + 1][c], res[HI + 2][c]};
-    add_to<Rot>(t.sums[t.first[p] - t.k0], push_on_i<Rot, Energy>(res, c));
+    constexpr std::size_t S = push_stride(Rot, Energy);
+    add_packed(t.sums + S * (t.first[p] - t.k0), push_on_i<Rot, Energy>(res, c), Rot, Energy);
     const std::uint32_t j = t.second[p];
-    if (j < t.k1) add_to<Rot>(t.sums[j - t.k0], push_on_j<Rot, Energy>(res, c));
+    if (j < t.k1) add_packed(t.sums + S * (j - t.k0), push_on_j<Rot, Energy>(res, c), Rot, Energy);
     else {
-      enqueue(t.queue + queue_stride(Rot, Energy) * queued, push_on_j<Rot, Energy>(res, c), Rot, Energy);
+      enqueue(t.queue + push_stride(Rot, Energy) * queued, push_on_j<Rot, Energy>(res, c), Rot, Energy);
       t.queue_to[queued++] = j;
     }
   }
   return queued;
 }
-// The same, four contacts at a time in AVX2: the result rows of four contacts transposed into one push per contact
-// as three 4-lane registers (f, fd.x | fd.y, fd.z, t.x, t.y | t.z, td), each added to its sum with three vector
-// additions instead of twelve scalar ones. A sum is 32-byte aligned, so no register crosses a cache line (an 8-lane
-// version over 96-byte sums was no faster than the scalar loop, its time on the loads of the sums: probably a load
-// from a just-made line-crossing store, the next contact of the same particle, is not forwarded). Every number is
-// added as in push_plain (the same IEEE additions, element by element, in contact order; negation is exact), so the
-// sums are bitwise its sums. Energy = false: the damping parts are zeros (their rows were not written), so the
-// sums' damping parts stay +0.
+// The same, four contacts at a time in AVX2: the result rows of four contacts transposed into one packed push per
+// contact (push_stride(): with the energy balance three 4-lane registers f fd.x | fd.y fd.z t.x t.y | t.z td,
+// without it f 0 | t 0, two), each added to its sum with one vector addition a register instead of three scalar
+// ones. A sum is 32-byte aligned, so no register crosses a cache line (an 8-lane version over 96-byte sums was no
+// faster than the scalar loop, its time on the loads of the sums: probably a load from a just-made line-crossing
+// store, the next contact of the same particle, is not forwarded). Every number is added as in push_plain (the
+// same IEEE additions, element by element, in contact order; negation is exact), so the sums are bitwise its sums;
+// the padding lanes add zeros and are never read.
 ARKDEM_INLINE Pack4 load4(const double* p) { Pack4 a; std::memcpy(&a, p, sizeof a); return a; }
 ARKDEM_INLINE void store4(double* p, const Pack4& a) { std::memcpy(p, &a, sizeof a); }
 // rows r[0..3] of four columns each -> r[l] = column l
@@ -618,31 +620,37 @@ ARKDEM_INLINE std::size_t push_rows(const Results& res, int m, const PushTargets
   const std::uint32_t* __restrict ct = t.contacts;
   const std::uint32_t* __restrict first = t.first;
   const std::uint32_t* __restrict second = t.second;
-  // (pointers from the arrays, not from a first member: GCC bounds a member's address by the member's size and
-  // warned, wrongly, that the 32-byte stores overflow it)
-  double* __restrict sums = reinterpret_cast<double*>(t.sums);
+  double* __restrict sums = t.sums;
   double* __restrict queue = t.queue;
   std::uint32_t* __restrict queue_to = t.queue_to;
   double* __restrict history = reinterpret_cast<double*>(t.history);
   const std::uint32_t k0 = t.k0, k1 = t.k1, p_end = t.candidates_end;
-  constexpr std::size_t kPush = sizeof(Push) / sizeof(double);
+  constexpr std::size_t S = push_stride(Rot, Energy);
   int c = 0;
   for (; c + 4 <= m; c += 4) {
     auto row = [&res, c](int k) { return load4(&res[k][c]); };
     const Pack4 zero{};
-    // a push's numbers in order: f (3), fd (3), t (3), td (3); on j: -f, -fd, t_j, td_j
-    auto damping = [&row, zero](int k) { return Energy ? row(k) : zero; };
-    Pack4 i0[4] = {row(F), row(F + 1), row(F + 2), damping(FD)};
-    Pack4 i1[4] = {damping(FD + 1), damping(FD + 2), Rot ? row(TI) : zero, Rot ? row(TI + 1) : zero};
-    Pack4 j1[4] = {-i1[0], -i1[1], Rot ? row(TJ) : zero, Rot ? row(TJ + 1) : zero};
-    Pack4 i2[4] = {}, j2[4] = {};
-    Pack4 hist[4] = {row(HI), row(HI + 1), row(HI + 2), zero};
-    transpose4x4(i0); transpose4x4(i1); transpose4x4(j1); transpose4x4(hist);
-    if constexpr (Rot) {
-      i2[0] = row(TI + 2); i2[1] = damping(TDI); i2[2] = damping(TDI + 1); i2[3] = damping(TDI + 2);
-      j2[0] = row(TJ + 2); j2[1] = damping(TDJ); j2[2] = damping(TDJ + 1); j2[3] = damping(TDJ + 2);
-      transpose4x4(i2); transpose4x4(j2);
+    // The packed push's registers (push_stride()): with the balance f fd.x | fd.y fd.z t.x t.y | t.z td, on j -f -fd
+    // t_j td_j; without it f 0 | t 0 (the transposes' fourth rows zeros).
+    Pack4 i0[4] = {row(F), row(F + 1), row(F + 2), Energy ? row(FD) : zero};
+    Pack4 i1[4] = {}, j1[4] = {}, i2[4] = {}, j2[4] = {};
+    if constexpr (Energy) {
+      i1[0] = row(FD + 1); i1[1] = row(FD + 2); i1[2] = Rot ? row(TI) : zero; i1[3] = Rot ? row(TI + 1) : zero;
+      j1[0] = -i1[0]; j1[1] = -i1[1]; j1[2] = Rot ? row(TJ) : zero; j1[3] = Rot ? row(TJ + 1) : zero;
+      transpose4x4(i1); transpose4x4(j1);
+      if constexpr (Rot) {
+        i2[0] = row(TI + 2); i2[1] = row(TDI); i2[2] = row(TDI + 1); i2[3] = row(TDI + 2);
+        j2[0] = row(TJ + 2); j2[1] = row(TDJ); j2[2] = row(TDJ + 1); j2[3] = row(TDJ + 2);
+        transpose4x4(i2); transpose4x4(j2);
+      }
+    } else if constexpr (Rot) {
+      i1[0] = row(TI); i1[1] = row(TI + 1); i1[2] = row(TI + 2); i1[3] = zero;
+      j1[0] = row(TJ); j1[1] = row(TJ + 1); j1[2] = row(TJ + 2); j1[3] = zero;
+      transpose4x4(i1); transpose4x4(j1);
     }
+    Pack4 hist[4] = {row(HI), row(HI + 1), row(HI + 2), zero};
+    transpose4x4(i0); transpose4x4(hist);
+    constexpr bool second_row = Energy || Rot, third_row = Energy && Rot;
 #pragma GCC unroll 4
     for (int l = 0; l < 4; ++l) {
       const std::uint32_t p = ct[c + l];
@@ -651,25 +659,21 @@ ARKDEM_INLINE std::size_t push_rows(const Results& res, int m, const PushTargets
       // candidates (the next one may be another thread's).
       if (p + 1 < p_end) store4(history + 3 * static_cast<std::size_t>(p), hist[l]);
       else for (int k = 0; k < 3; ++k) history[3 * static_cast<std::size_t>(p) + k] = hist[l][k];
-      double* si = sums + kPush * (first[p] - k0);
+      double* si = sums + S * (first[p] - k0);
       store4(si, load4(si) + i0[l]);
-      store4(si + 4, load4(si + 4) + i1[l]);
-      if constexpr (Rot) store4(si + 8, load4(si + 8) + i2[l]);
+      if constexpr (second_row) store4(si + 4, load4(si + 4) + i1[l]);
+      if constexpr (third_row) store4(si + 8, load4(si + 8) + i2[l]);
       const std::uint32_t j = second[p];
       if (j < k1) {
-        double* sj = sums + kPush * (j - k0);
+        double* sj = sums + S * (j - k0);
         store4(sj, load4(sj) - i0[l]);  // x + (-y) and x - y are the same IEEE result
-        store4(sj + 4, load4(sj + 4) + j1[l]);
-        if constexpr (Rot) store4(sj + 8, load4(sj + 8) + j2[l]);
-      } else {  // the layout of queue_stride()
-        double* q = queue + queue_stride(Rot, Energy) * queued;
-        store4(q, -i0[l]);  // f (and fd.x)
-        if constexpr (Energy) {
-          store4(q + 4, j1[l]);  // fd.y fd.z (and t.x t.y)
-          if constexpr (Rot) store4(q + 8, j2[l]);  // t.z td
-        } else if constexpr (Rot) {
-          store4(q + 4, __builtin_shufflevector(j1[l], j2[l], 2, 3, 4, 5));  // t
-        }
+        if constexpr (second_row) store4(sj + 4, load4(sj + 4) + j1[l]);
+        if constexpr (third_row) store4(sj + 8, load4(sj + 8) + j2[l]);
+      } else {
+        double* q = queue + S * queued;
+        store4(q, -i0[l]);
+        if constexpr (second_row) store4(q + 4, j1[l]);
+        if constexpr (third_row) store4(q + 8, j2[l]);
         queue_to[queued++] = j;
       }
     }
@@ -704,43 +708,67 @@ template <bool Rot>
 auto pushes_for(int lanes, bool energy) { return energy ? pushes_with<Rot, true>(lanes) : pushes_with<Rot, false>(lanes); }
 
 // The sweep's passes over a block's particles in AVX2 (the same numbers as their plain loops: copies, and the
-// field's force m g with the same multiplications): a Push is three aligned 4-lane rows (f.x f.y f.z fd.x |
-// fd.y fd.z t.x t.y | t.z td.x td.y td.z), a 3-vector of a particle is stored as four numbers whose last one is the
-// next particle's first, written again by its own store (the block's last particle: three numbers, since the
-// next one is another block's). Per particle 3 stores where the plain loops made 7 (the start) and 8 (the flush):
-// on the 1e4 lattice these two passes and the records' fill were 17 % of a one-thread run; the start and the fill
-// got faster (1e4 lattice 0.837 -> 0.785 s), the flush did not (its stores miss the caches: the force arrays of
-// 1e4 particles do not stay in L2 from one step to the next).
-// The sums at the start: m g on each active particle, zero elsewhere.
-[[gnu::target("avx2")]] void start_sums_avx2(Push* sums, const double* mass, const std::uint8_t* act, const Vec3& g,
+// field's force m g with the same multiplications): a packed sum is one to three aligned 4-lane rows (push_stride():
+// f.x f.y f.z fd.x | fd.y fd.z t.x t.y | t.z td.x td.y td.z with the energy balance, f.x f.y f.z 0 | t.x t.y t.z 0
+// without), a 3-vector of a particle is stored as four numbers whose last one is the next particle's first,
+// written again by its own store (the block's last particle: three numbers, since the next one is another
+// block's). Per particle 3 stores where the plain loops made 7 (the start) and 8 (the flush): on the 1e4 lattice
+// these two passes and the records' fill were 17 % of a one-thread run; the start and the fill got faster (1e4
+// lattice 0.837 -> 0.785 s), the flush did not (its stores miss the caches: the force arrays of 1e4 particles do
+// not stay in L2 from one step to the next).
+// The sums at the start: m g on each active particle, zero elsewhere (`stride` doubles a particle).
+// (The stride a constant: with a run-time one GCC made the zeros' stores a memset call a particle, and the
+// two-thread 1e4 lattice 4 % slower.)
+template <std::size_t S>
+[[gnu::target("avx2")]] void start_sums_avx2(double* sums, const double* mass, const std::uint8_t* act, const Vec3& g,
                                             std::size_t m) {
   const Pack4 g4{g.x, g.y, g.z, 0.0}, zero{};
-  double* __restrict s = &sums[0].f.x;
+  double* __restrict s = sums;
   for (std::size_t k = 0; k < m; ++k) {
     const Pack4 a = act[k] ? splat<Pack4>(mass[k]) * g4 : zero;  // (m 0 = +0 for the positive finite mass)
-    store4(s + 12 * k, a); store4(s + 12 * k + 4, zero); store4(s + 12 * k + 8, zero);
+    store4(s + S * k, a);
+    if constexpr (S >= 8) store4(s + S * k + 4, zero);
+    if constexpr (S >= 12) store4(s + S * k + 8, zero);
   }
 }
-// The sums into the force arrays (t, td null without rotation; fd, td null without the energy balance).
-[[gnu::target("avx2")]] void flush_sums_avx2(const Push* sums, std::size_t m, Vec3* f, Vec3* fd, Vec3* t, Vec3* td) {
+void start_sums_avx2(double* sums, std::size_t stride, const double* mass, const std::uint8_t* act, const Vec3& g,
+                     std::size_t m) {
+  if (stride == 4) start_sums_avx2<4>(sums, mass, act, g, m);
+  else if (stride == 8) start_sums_avx2<8>(sums, mass, act, g, m);
+  else start_sums_avx2<12>(sums, mass, act, g, m);
+}
+// Packed sum s's parts into the force arrays at k (t, td null without rotation; fd, td null without the energy
+// balance), one particle at a time.
+inline void flush_one(const double* s, bool energy, std::size_t k, Vec3* f, Vec3* fd, Vec3* t, Vec3* td) {
+  auto at = [s](std::size_t off) { return Vec3{s[off], s[off + 1], s[off + 2]}; };
+  f[k] = at(0);
+  if (fd) fd[k] = at(3);
+  if (t) { t[k] = at(push_torque_at(energy)); if (td) td[k] = at(9); }
+}
+// The sums of m particles into the force arrays (as flush_one).
+[[gnu::target("avx2")]] void flush_sums_avx2(const double* sums, bool energy, bool rot, std::size_t m, Vec3* f,
+                                            Vec3* fd, Vec3* t, Vec3* td) {
   if (m == 0) return;
-  const double* __restrict s = &sums[0].f.x;
+  const std::size_t S = push_stride(rot, energy);
+  const double* __restrict s = sums;
   double* __restrict pf = &f[0].x; double* __restrict pfd = fd ? &fd[0].x : nullptr;
   double* __restrict pt = t ? &t[0].x : nullptr; double* __restrict ptd = td ? &td[0].x : nullptr;
   for (std::size_t k = 0; k + 1 < m; ++k) {
-    const Pack4 a = load4(s + 12 * k), b = load4(s + 12 * k + 4);
+    const Pack4 a = load4(s + S * k);
     store4(pf + 3 * k, a);
-    if (pfd) store4(pfd + 3 * k, __builtin_shufflevector(a, b, 3, 4, 5, 6));
-    if (pt) {
-      const Pack4 c = load4(s + 12 * k + 8);
-      store4(pt + 3 * k, __builtin_shufflevector(b, c, 2, 3, 4, 5));
-      if (ptd) store4(ptd + 3 * k, __builtin_shufflevector(c, c, 1, 2, 3, 3));
+    if (energy) {
+      const Pack4 b = load4(s + S * k + 4);
+      if (pfd) store4(pfd + 3 * k, __builtin_shufflevector(a, b, 3, 4, 5, 6));
+      if (pt) {
+        const Pack4 c = load4(s + S * k + 8);
+        store4(pt + 3 * k, __builtin_shufflevector(b, c, 2, 3, 4, 5));
+        if (ptd) store4(ptd + 3 * k, __builtin_shufflevector(c, c, 1, 2, 3, 3));
+      }
+    } else if (pt) {
+      store4(pt + 3 * k, load4(s + S * k + 4));
     }
   }
-  const std::size_t k = m - 1;
-  f[k] = sums[k].f;
-  if (fd) fd[k] = sums[k].fd;
-  if (pt) { t[k] = sums[k].t; if (td) td[k] = sums[k].td; }
+  flush_one(s + S * (m - 1), energy, m - 1, f, fd, t, td);
 }
 // The position records of particles [k0, k1): x and the radius, NaN for an inactive particle.
 [[gnu::target("avx2")]] void fill_records_avx2(PositionRadius* xr, const Vec3* x, const double* rad,
@@ -863,7 +891,7 @@ void DemSystem::sweep(const StateView& s, double h) {
   // Without the energy balance the vector paths skip the damping forces' and energies' rows, and no damping force
   // or torque is stored (energies() reports NaN for what they would book; the plain paths compute them, unused).
   const bool energy = scene_.simulator.energy_balance;
-  const std::size_t stride = queue_stride(Rot, energy);  // doubles per queued push
+  const std::size_t stride = push_stride(Rot, energy);  // doubles per queued push
   // (3) + (4) for block b, once every block that pushes into it (or reads its particles: the same blocks) is done.
   // `damping`: where the block's damping forces and torques are (null: the force arrays; else [0, block_) and
   // [block_, 2 block_) of a thread's buffer).
@@ -955,9 +983,10 @@ void DemSystem::sweep(const StateView& s, double h) {
     // per thread, grown only when a rebuild made the largest block larger
     std::vector<std::uint32_t>& contacts = thread_contacts_[t];
     if (contacts.size() < contact_room_) contacts.resize(contact_room_ + contact_room_ / 4);
-    std::vector<Push>& sum_buffer = thread_sums_[t];
-    if (sum_buffer.size() < block_) sum_buffer.resize(block_);
-    Push* const sums = sum_buffer.data();
+    std::vector<PushLine>& sum_buffer = thread_sums_[t];
+    const std::size_t sum_lines = (block_ * stride + 7) / 8;
+    if (sum_buffer.size() < sum_lines) sum_buffer.resize(sum_lines);
+    double* const sums = sum_buffer.data()->d;
     std::vector<Vec3>& damping_buffer = thread_damping_[t];
     if (!keep_damping_ && damping_buffer.size() < 2 * block_) damping_buffer.resize(2 * block_);
     Vec3* const damping = keep_damping_ ? nullptr : damping_buffer.data();
@@ -1014,10 +1043,14 @@ void DemSystem::sweep(const StateView& s, double h) {
       std::size_t touching = 0;
       // The block's particles' sums (stored into the force arrays when the block's contacts are done): the field's
       // and the applied loads first.
-      if (avx2) start_sums_avx2(sums, mass + k0, act + k0, gravity, k1 - k0);
-      else for (std::size_t k = k0; k < k1; ++k) sums[k - k0] = {act[k] ? mass[k] * gravity : Vec3{}, {}, {}, {}};
+      if (avx2) start_sums_avx2(sums, stride, mass + k0, act + k0, gravity, k1 - k0);
+      else for (std::size_t k = k0; k < k1; ++k) {
+        double* sk = sums + stride * (k - k0);
+        std::fill(sk, sk + stride, 0.0);
+        if (act[k]) { const Vec3 f = mass[k] * gravity; sk[0] = f.x; sk[1] = f.y; sk[2] = f.z; }
+      }
       for (auto it = std::lower_bound(loaded_.begin(), loaded_.end(), k0); it != loaded_.end() && *it < k1; ++it)
-        if (act[*it]) sums[*it - k0].f += loaded_force_[static_cast<std::size_t>(it - loaded_.begin())];
+        if (act[*it]) add_packed(sums + stride * (*it - k0), {loaded_force_[static_cast<std::size_t>(it - loaded_.begin())], {}, {}, {}}, false, false);
       // (1) Compaction: the candidates that touch (neighbor/compact.hpp), in candidate order; the reference kernel
       // takes the plain loop.
       const std::uint32_t p0 = first_offsets_[k0], p1 = first_offsets_[k1];
@@ -1094,8 +1127,8 @@ void DemSystem::sweep(const StateView& s, double h) {
           totals.add(c, r.energy, r.slip_loss, r.slip_power, r.shortened, g.overlap, rad[i], rad[j]);
           outputs(p, r.f_normal, r.force, g.n, g.v_t);
           // Particle i is this block's; j gets the reaction, directly or through the queue.
-          add_to<Rot>(sums[i - k0], push_on_i(r));
-          if (j < k1) add_to<Rot>(sums[j - k0], push_on_j(r));
+          add_packed(sums + stride * (i - k0), push_on_i(r), Rot, energy);
+          if (j < k1) add_packed(sums + stride * (j - k0), push_on_j(r), Rot, energy);
           else { queue_room(1); enqueue(bw.push.data()->d + stride * queued, push_on_j(r), Rot, energy); bw.push_to[queued++] = j; }
         }
       }
@@ -1161,7 +1194,7 @@ void DemSystem::sweep(const StateView& s, double h) {
             if (energy) { elastic += res[EN][c]; slip += res[SL][c]; slip_power += res[SP][c]; }
             const double ratio = res[OV][c] / rad[i];
             if (ratio > overlap_ratio) { overlap_ratio = ratio; overlap_particle = i; }
-            add_to<Rot>(sums[i - k0], energy ? push_on_i<Rot, true>(res, c) : push_on_i<Rot, false>(res, c));
+            add_packed(sums + stride * (i - k0), energy ? push_on_i<Rot, true>(res, c) : push_on_i<Rot, false>(res, c), Rot, energy);
           }
         }
       }
@@ -1183,7 +1216,7 @@ void DemSystem::sweep(const StateView& s, double h) {
           elastic += r.energy; slip += r.slip_loss; slip_power += r.slip_power;
           const double ratio = g.overlap / rad[i];
           if (ratio > overlap_ratio) { overlap_ratio = ratio; overlap_particle = i; }
-          add_to<Rot>(sums[i - k0], push_on_i(r));
+          add_packed(sums + stride * (i - k0), push_on_i(r), Rot, energy);
         }
       }
       // Whether this thread finishes the block right here: where every block pushing into it is swept (on one
@@ -1196,16 +1229,9 @@ void DemSystem::sweep(const StateView& s, double h) {
       // lattice was below this machine's noise: docs/performance.md, twelfth session).
       Vec3* const fd = !energy ? nullptr : own ? damping : &o.damping_force[k0];
       Vec3* const td = !energy ? nullptr : own ? damping + block_ : Rot ? &o.damping_torque[k0] : nullptr;
-      if (avx2) {
-        flush_sums_avx2(sums, k1 - k0, &o.force[k0], fd, Rot ? &o.torque[k0] : nullptr, td);
-      } else {
-        for (std::size_t k = k0; k < k1; ++k) {
-          const Push& a = sums[k - k0];
-          o.force[k] = a.f;
-          if (fd) fd[k - k0] = a.fd;
-          if constexpr (Rot) { o.torque[k] = a.t; if (td) td[k - k0] = a.td; }
-        }
-      }
+      Vec3* const tq = Rot ? &o.torque[k0] : nullptr;
+      if (avx2) flush_sums_avx2(sums, energy, Rot, k1 - k0, &o.force[k0], fd, tq, td);
+      else for (std::size_t k = 0; k < k1 - k0; ++k) flush_one(sums + stride * k, energy, k, &o.force[k0], fd, tq, td);
       bw.queued = queued;
       bw.elastic = elastic; bw.slip = slip; bw.slip_power = slip_power;
       bw.overlap_ratio = overlap_ratio; bw.overlap_particle = overlap_particle;

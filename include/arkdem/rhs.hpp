@@ -105,26 +105,29 @@ struct BondEnds {
   std::uint32_t i, j;
 };
 
-// What contacts add to a particle: force, its dissipative part, torque, its dissipative part. A block sums its own
-// particles' pushes in such records (12 doubles, 32-byte aligned, so that the vector sweep adds them as three 4-lane
-// or one 8-lane and one 4-lane register).
+// What contacts add to a particle: force, its dissipative part, torque, its dissipative part (one contact's, as the
+// plain paths form it; sums and queues hold it packed, below).
 struct alignas(32) Push {
   Vec3 f, fd, t, td;
 };
-// One contact's push on a particle of a later block waits in its block's queue and is applied when that block is
-// finished, in block order. A queued push holds only what is read: f (offset 0), fd where the energy balance is
-// booked (3), t where the particles rotate (6 with the balance, 4 without) and td with both (9); padded to 4, 8 or
-// 12 doubles, so that the vector sweep stores whole 4-lane registers and, without the balance, a rotating push is
-// one 64-byte line (96 before: the queue is what crosses from one thread's blocks to the other's each step).
-constexpr std::size_t queue_stride(bool rot, bool energy) { return energy ? (rot ? 12 : 8) : (rot ? 8 : 4); }
-struct alignas(64) QueueLine {
+// A block's sums of its particles' pushes, and one contact's push on a particle of a later block (which waits in
+// its block's queue and is applied when that block is finished, in block order), are stored packed, holding only
+// what is read: f (offset 0), fd where the energy balance is booked (3), t where the particles rotate (6 with the
+// balance, 4 without) and td with both (9); padded to 4, 8 or 12 doubles, so that the vector sweep adds and stores
+// whole 4-lane registers and, without the balance, a rotating particle's sum or push is one 64-byte line (96 bytes
+// before, with zeros for the damping parts: the queue is also what crosses from one thread's blocks to the
+// other's each step).
+constexpr std::size_t push_stride(bool rot, bool energy) { return energy ? (rot ? 12 : 8) : (rot ? 8 : 4); }
+constexpr std::size_t push_torque_at(bool energy) { return energy ? 6 : 4; }
+// Storage for packed pushes: 64-byte lines, so that a push of 8 doubles is one line.
+struct alignas(64) PushLine {
   double d[8];
 };
 
 // Per-block working set of the force sweep, reused from one evaluation to the next (grown at rebuilds only).
 struct BlockWork {
   std::vector<std::uint32_t> push_to;   // particle each queued push goes to (the first `queued` entries; the
-  std::vector<QueueLine> push;          // vectors only grow); the pushes, queue_stride() doubles each
+  std::vector<PushLine> push;          // vectors only grow); the pushes, push_stride() doubles each
   std::size_t queued = 0;
   double elastic = 0, slip = 0, slip_power = 0, power = 0;
   double after = 0;  // the result of compute_forces' per-block pass
@@ -314,7 +317,7 @@ class DemSystem {
   std::vector<std::vector<std::uint32_t>> thread_contacts_;
   std::vector<std::vector<std::size_t>> thread_pending_;  // per thread: blocks swept, not yet finished
   std::vector<std::vector<std::uint32_t>> thread_walls_;  // per thread: the touching wall pairs of the block being swept
-  std::vector<std::vector<Push>> thread_sums_;  // per thread: the sums of the block being swept, one per particle
+  std::vector<std::vector<PushLine>> thread_sums_;  // per thread: the sums of the block being swept (push_stride())
   // per thread: the damping forces and torques of the block it finishes right after its sweep (keep_damping_ false)
   std::vector<std::vector<Vec3>> thread_damping_;
   std::vector<PositionRadius> position_radius_;  // the sweep's: what the vector compaction reads
