@@ -584,15 +584,15 @@ struct PushTargets {
 // Contacts [c0, m) of the result columns, in contact order; returns the queue's new length.
 template <bool Rot, bool Energy>
 std::size_t push_plain(const Results& res, int c0, int m, const PushTargets& t, std::size_t queued) {
+  constexpr std::size_t S = push_stride(Rot, Energy);
   for (int c = c0; c < m; ++c) {
     const std::uint32_t p = t.contacts[c];
     t.history[p] = {res[HI][c], res[HI + 1][c], res[HI + 2][c]};
-    constexpr std::size_t S = push_stride(Rot, Energy);
     add_packed(t.sums + S * (t.first[p] - t.k0), push_on_i<Rot, Energy>(res, c), Rot, Energy);
     const std::uint32_t j = t.second[p];
     if (j < t.k1) add_packed(t.sums + S * (j - t.k0), push_on_j<Rot, Energy>(res, c), Rot, Energy);
     else {
-      enqueue(t.queue + push_stride(Rot, Energy) * queued, push_on_j<Rot, Energy>(res, c), Rot, Energy);
+      enqueue(t.queue + S * queued, push_on_j<Rot, Energy>(res, c), Rot, Energy);
       t.queue_to[queued++] = j;
     }
   }
@@ -891,7 +891,7 @@ void DemSystem::sweep(const StateView& s, double h) {
   // Without the energy balance the vector paths skip the damping forces' and energies' rows, and no damping force
   // or torque is stored (energies() reports NaN for what they would book; the plain paths compute them, unused).
   const bool energy = scene_.simulator.energy_balance;
-  const std::size_t stride = push_stride(Rot, energy);  // doubles per queued push
+  const std::size_t stride = push_stride(Rot, energy);  // doubles per block sum and per queued push
   // (3) + (4) for block b, once every block that pushes into it (or reads its particles: the same blocks) is done.
   // `damping`: where the block's damping forces and torques are (null: the force arrays; else [0, block_) and
   // [block_, 2 block_) of a thread's buffer).
@@ -911,7 +911,7 @@ void DemSystem::sweep(const StateView& s, double h) {
         auto at = [q](std::size_t off) { return Vec3{q[off], q[off + 1], q[off + 2]}; };
         o.force[k] += at(0);
         if (fd) fd[k - k0] += at(3);
-        if constexpr (Rot) { o.torque[k] += at(energy ? 6 : 4); if (td) td[k - k0] += at(9); }
+        if constexpr (Rot) { o.torque[k] += at(push_torque_at(energy)); if (td) td[k - k0] += at(9); }
       }
     }
     // (4) For the RK path only the dissipation rate of the viscous and rolling forces; `after`; the finiteness
