@@ -554,20 +554,19 @@ inline Push push_on_j(const Results& res, int c) {
 // The same from one contact's result (the reference loop, walls).
 inline Push push_on_i(const ContactResult& r) { return {r.force, r.damping_force, r.torque_i, r.damping_torque_i}; }
 inline Push push_on_j(const ContactResult& r) { return {-r.force, -r.damping_force, r.torque_j, r.damping_torque_j}; }
-// A push written into the queue at q in the layout of push_stride() (what the layout leaves out is not read), and
-// added to a packed sum at s (component by component, as Push's own additions).
-inline void enqueue(double* q, const Push& c, bool rot, bool energy) {
-  auto put = [q](std::size_t at, const Vec3& a) { q[at] = a.x; q[at + 1] = a.y; q[at + 2] = a.z; };
+// A push in the packed layout of push_stride() at q: written (Add = false: a queued push) or added (a block sum,
+// component by component as Push's own additions); what the layout leaves out is not read. And a 3-vector of it.
+template <bool Add>
+inline void to_packed(double* q, const Push& c, bool rot, bool energy) {
+  auto put = [q](std::size_t at, const Vec3& a) {
+    if constexpr (Add) { q[at] += a.x; q[at + 1] += a.y; q[at + 2] += a.z; }
+    else { q[at] = a.x; q[at + 1] = a.y; q[at + 2] = a.z; }
+  };
   put(0, c.f);
   if (energy) put(3, c.fd);
   if (rot) { put(push_torque_at(energy), c.t); if (energy) put(9, c.td); }
 }
-inline void add_packed(double* s, const Push& c, bool rot, bool energy) {
-  auto add = [s](std::size_t at, const Vec3& a) { s[at] += a.x; s[at + 1] += a.y; s[at + 2] += a.z; };
-  add(0, c.f);
-  if (energy) add(3, c.fd);
-  if (rot) { add(push_torque_at(energy), c.t); if (energy) add(9, c.td); }
-}
+inline Vec3 packed_at(const double* q, std::size_t off) { return {q[off], q[off + 1], q[off + 2]}; }
 // Where the pushes of a chunk of contacts go: particle i's to its block sum; particle j's to its block sum, or to the
 // block's queue where j is in a later block.
 struct PushTargets {
@@ -588,11 +587,11 @@ std::size_t push_plain(const Results& res, int c0, int m, const PushTargets& t, 
   for (int c = c0; c < m; ++c) {
     const std::uint32_t p = t.contacts[c];
     t.history[p] = {res[HI][c], res[HI + 1][c], res[HI + 2][c]};
-    add_packed(t.sums + S * (t.first[p] - t.k0), push_on_i<Rot, Energy>(res, c), Rot, Energy);
+    to_packed<true>(t.sums + S * (t.first[p] - t.k0), push_on_i<Rot, Energy>(res, c), Rot, Energy);
     const std::uint32_t j = t.second[p];
-    if (j < t.k1) add_packed(t.sums + S * (j - t.k0), push_on_j<Rot, Energy>(res, c), Rot, Energy);
+    if (j < t.k1) to_packed<true>(t.sums + S * (j - t.k0), push_on_j<Rot, Energy>(res, c), Rot, Energy);
     else {
-      enqueue(t.queue + S * queued, push_on_j<Rot, Energy>(res, c), Rot, Energy);
+      to_packed<false>(t.queue + S * queued, push_on_j<Rot, Energy>(res, c), Rot, Energy);
       t.queue_to[queued++] = j;
     }
   }
@@ -740,10 +739,9 @@ void start_sums_avx2(double* sums, std::size_t stride, const double* mass, const
 // Packed sum s's parts into the force arrays at k (t, td null without rotation; fd, td null without the energy
 // balance), one particle at a time.
 inline void flush_one(const double* s, bool energy, std::size_t k, Vec3* f, Vec3* fd, Vec3* t, Vec3* td) {
-  auto at = [s](std::size_t off) { return Vec3{s[off], s[off + 1], s[off + 2]}; };
-  f[k] = at(0);
-  if (fd) fd[k] = at(3);
-  if (t) { t[k] = at(push_torque_at(energy)); if (td) td[k] = at(9); }
+  f[k] = packed_at(s, 0);
+  if (fd) fd[k] = packed_at(s, 3);
+  if (t) { t[k] = packed_at(s, push_torque_at(energy)); if (td) td[k] = packed_at(s, 9); }
 }
 // The sums of m particles into the force arrays (as flush_one).
 [[gnu::target("avx2")]] void flush_sums_avx2(const double* sums, bool energy, bool rot, std::size_t m, Vec3* f,
@@ -908,10 +906,9 @@ void DemSystem::sweep(const StateView& s, double h) {
       for (std::size_t e = 0, ne = from.queued; e < ne; ++e, q += stride) {
         if (to[e] < k0 || to[e] >= k1) continue;
         const std::size_t k = to[e];
-        auto at = [q](std::size_t off) { return Vec3{q[off], q[off + 1], q[off + 2]}; };
-        o.force[k] += at(0);
-        if (fd) fd[k - k0] += at(3);
-        if constexpr (Rot) { o.torque[k] += at(push_torque_at(energy)); if (td) td[k - k0] += at(9); }
+        o.force[k] += packed_at(q, 0);
+        if (fd) fd[k - k0] += packed_at(q, 3);
+        if constexpr (Rot) { o.torque[k] += packed_at(q, push_torque_at(energy)); if (td) td[k - k0] += packed_at(q, 9); }
       }
     }
     // (4) For the RK path only the dissipation rate of the viscous and rolling forces; `after`; the finiteness
@@ -1050,7 +1047,10 @@ void DemSystem::sweep(const StateView& s, double h) {
         if (act[k]) { const Vec3 f = mass[k] * gravity; sk[0] = f.x; sk[1] = f.y; sk[2] = f.z; }
       }
       for (auto it = std::lower_bound(loaded_.begin(), loaded_.end(), k0); it != loaded_.end() && *it < k1; ++it)
-        if (act[*it]) add_packed(sums + stride * (*it - k0), {loaded_force_[static_cast<std::size_t>(it - loaded_.begin())], {}, {}, {}}, false, false);
+        if (act[*it]) {
+          const Push load{loaded_force_[static_cast<std::size_t>(it - loaded_.begin())], {}, {}, {}};
+          to_packed<true>(sums + stride * (*it - k0), load, false, false);  // (its force only)
+        }
       // (1) Compaction: the candidates that touch (neighbor/compact.hpp), in candidate order; the reference kernel
       // takes the plain loop.
       const std::uint32_t p0 = first_offsets_[k0], p1 = first_offsets_[k1];
@@ -1127,9 +1127,9 @@ void DemSystem::sweep(const StateView& s, double h) {
           totals.add(c, r.energy, r.slip_loss, r.slip_power, r.shortened, g.overlap, rad[i], rad[j]);
           outputs(p, r.f_normal, r.force, g.n, g.v_t);
           // Particle i is this block's; j gets the reaction, directly or through the queue.
-          add_packed(sums + stride * (i - k0), push_on_i(r), Rot, energy);
-          if (j < k1) add_packed(sums + stride * (j - k0), push_on_j(r), Rot, energy);
-          else { queue_room(1); enqueue(bw.push.data()->d + stride * queued, push_on_j(r), Rot, energy); bw.push_to[queued++] = j; }
+          to_packed<true>(sums + stride * (i - k0), push_on_i(r), Rot, energy);
+          if (j < k1) to_packed<true>(sums + stride * (j - k0), push_on_j(r), Rot, energy);
+          else { queue_room(1); to_packed<false>(bw.push.data()->d + stride * queued, push_on_j(r), Rot, energy); bw.push_to[queued++] = j; }
         }
       }
       bw.touching_pairs = nc;
@@ -1194,7 +1194,7 @@ void DemSystem::sweep(const StateView& s, double h) {
             if (energy) { elastic += res[EN][c]; slip += res[SL][c]; slip_power += res[SP][c]; }
             const double ratio = res[OV][c] / rad[i];
             if (ratio > overlap_ratio) { overlap_ratio = ratio; overlap_particle = i; }
-            add_packed(sums + stride * (i - k0), energy ? push_on_i<Rot, true>(res, c) : push_on_i<Rot, false>(res, c), Rot, energy);
+            to_packed<true>(sums + stride * (i - k0), energy ? push_on_i<Rot, true>(res, c) : push_on_i<Rot, false>(res, c), Rot, energy);
           }
         }
       }
@@ -1216,7 +1216,7 @@ void DemSystem::sweep(const StateView& s, double h) {
           elastic += r.energy; slip += r.slip_loss; slip_power += r.slip_power;
           const double ratio = g.overlap / rad[i];
           if (ratio > overlap_ratio) { overlap_ratio = ratio; overlap_particle = i; }
-          add_packed(sums + stride * (i - k0), push_on_i(r), Rot, energy);
+          to_packed<true>(sums + stride * (i - k0), push_on_i(r), Rot, energy);
         }
       }
       // Whether this thread finishes the block right here: where every block pushing into it is swept (on one
