@@ -74,8 +74,8 @@ TEST(Threads, OneAndTwoThreadsBitwiseIdentical) {
 }
 
 // From 65 536 particles on the sweep's blocks are 16 384 particles (sweep_block_size): a 70 304-particle frictional
-// lattice against a wall, with and without the energy balance (the queued pushes' two layouts, queue_stride), is
-// bitwise the same at 1 and 2 threads.
+// lattice against a wall, with and without the energy balance (the two packed layouts of sums and queued pushes,
+// push_stride), is bitwise the same at 1 and 2 threads.
 TEST(Threads, LargeBlocksOneAndTwoThreadsBitwiseIdentical) {
   const int before = omp_get_max_threads();
   json j = frictional_walled_lattices(5, 6, 30);
