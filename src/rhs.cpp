@@ -808,6 +808,9 @@ inline bool finite3(const Vec3& a) { return std::isfinite(a.x) && std::isfinite(
 }
 }  // namespace
 
+// How much less work the busiest thread of a new split must have for thread_blocks() to leave the previous one.
+constexpr double kSplitKeep = 0.05;
+
 // Contiguous block ranges for `nt` threads with about equal work each. A block's cost is its sweep's measured time
 // (smoothed over sweeps); before its first sweep, an estimate in nanoseconds on this processor (one thread, 1e4
 // lattice and bed): 3 per candidate pair (the compaction), 30 per touching contact, 8 per particle. In a settling
@@ -824,6 +827,7 @@ const std::vector<std::size_t>& DemSystem::thread_blocks(int nt) {
     thread_split_ = split_override_;
     return thread_split_;
   }
+  previous_split_.swap(thread_split_);
   thread_split_.assign(threads + 1, nb);
   thread_split_[0] = 0;
   double total = 0;
@@ -843,6 +847,21 @@ const std::vector<std::size_t>& DemSystem::thread_blocks(int nt) {
     while (t < threads && prefix + 0.5 * block_cost_[b] >= total * static_cast<double>(t) / static_cast<double>(threads))
       thread_split_[t++] = b;
     prefix += block_cost_[b];
+  }
+  // The previous split stays unless the new one is clearly better (its busiest thread kSplitKeep less work): the
+  // blocks near the middle of the work moved between the threads every few sweeps as their measured costs
+  // wavered, and a block that moves is read from the other core's cache.
+  if (previous_split_.size() == thread_split_.size() && previous_split_.back() == nb && previous_split_ != thread_split_) {
+    auto busiest = [this](const std::vector<std::size_t>& split) {
+      double most = 0;
+      for (std::size_t u = 0; u + 1 < split.size(); ++u) {
+        double share = 0;
+        for (std::size_t b = split[u]; b < split[u + 1]; ++b) share += block_cost_[b];
+        most = std::max(most, share);
+      }
+      return most;
+    };
+    if (busiest(previous_split_) <= (1 + kSplitKeep) * busiest(thread_split_)) thread_split_ = previous_split_;
   }
   return thread_split_;
 }
@@ -952,8 +971,8 @@ void DemSystem::sweep(const StateView& s, double h) {
   if (thread_damping_.size() < thread_contacts_.size()) thread_damping_.resize(thread_contacts_.size());
   const std::vector<std::size_t>& split = thread_blocks(omp_get_max_threads());
   // Each thread sweeps its range of blocks (thread_blocks): first those that push into the next thread's range,
-  // then the rest from the front; then it takes blocks from the back of another's (a block's work is the same
-  // whoever does it). A block is finished by the thread that swept it, once it is ready (its own and its sources'
+  // then the rest from the front; then it takes blocks from the back of another's while two or more are left there
+  // (a block's work is the same whoever does it). A block is finished by the thread that swept it, once it is ready (its own and its sources'
   // sweeps done). With fixed ranges, a barrier before the blocks that wait for another thread's, and one for the
   // position records, the threads waited 11-17 % of their time at N = 1e4 (for the boundary block's sources, and
   // for a core slowed by the host). Particle k's sum is the same sequence of additions either way. `generation`
@@ -965,11 +984,11 @@ void DemSystem::sweep(const StateView& s, double h) {
   const std::uint32_t generation = sweep_generation_;
   if (thread_ranges_.size() < static_cast<std::size_t>(omp_get_max_threads()))
     thread_ranges_.resize(static_cast<std::size_t>(omp_get_max_threads()));
-  std::uint64_t* const ranges = thread_ranges_.data();  // per thread: (front << 32) | end of its blocks left
+  ThreadRange* const ranges = thread_ranges_.data();  // per thread: (front << 32) | end of its blocks left
   const std::size_t requested = static_cast<std::size_t>(omp_get_max_threads());
   const bool split_fits = split.size() == requested + 1;
   for (std::size_t t = 0; t < requested; ++t) {
-    ranges[t] = split_fits ? (static_cast<std::uint64_t>(split[t]) << 32) | split[t + 1]
+    ranges[t].left = split_fits ? (static_cast<std::uint64_t>(split[t]) << 32) | split[t + 1]
                          : (static_cast<std::uint64_t>(nb * t / requested) << 32) | (nb * (t + 1) / requested);
   }
 #pragma omp parallel if (nb > 1)
@@ -991,7 +1010,7 @@ void DemSystem::sweep(const StateView& s, double h) {
     const std::size_t b_lo = balanced ? split[t] : nb * t / nt, b_hi = balanced ? split[t + 1] : nb * (t + 1) / nt;
     if (nt != requested) {  // (the team is smaller than asked for: an even split of its own)
 #pragma omp barrier
-      std::atomic_ref<std::uint64_t>(ranges[t]).store((static_cast<std::uint64_t>(b_lo) << 32) | b_hi,
+      std::atomic_ref<std::uint64_t>(ranges[t].left).store((static_cast<std::uint64_t>(b_lo) << 32) | b_hi,
                                                       std::memory_order_relaxed);
 #pragma omp barrier
     }
@@ -1267,18 +1286,19 @@ void DemSystem::sweep(const StateView& s, double h) {
     };
     // Blocks to sweep: this thread's range, then another thread's from its back.
     auto take = [&](std::size_t u, bool front) -> std::size_t {
-      std::atomic_ref<std::uint64_t> r(ranges[u]);
+      std::atomic_ref<std::uint64_t> r(ranges[u].left);
       std::uint64_t cur = r.load(std::memory_order_relaxed);
       for (;;) {
         const std::uint64_t f = cur >> 32, e = cur & 0xFFFFFFFFu;
-        if (f >= e) return nb;
+        // (from another thread's back: only while it has two or more left, never the one it is about to start)
+        if (f >= e || (!front && e - f < 2)) return nb;
         const std::uint64_t next = front ? ((f + 1) << 32) | e : (f << 32) | (e - 1);
         if (r.compare_exchange_weak(cur, next, std::memory_order_relaxed)) return front ? f : e - 1;
       }
     };
     // Blocks [from, end) of this thread's range at once (fewer where another thread took some already).
     auto take_back = [&](std::size_t from) -> std::pair<std::size_t, std::size_t> {
-      std::atomic_ref<std::uint64_t> r(ranges[t]);
+      std::atomic_ref<std::uint64_t> r(ranges[t].left);
       std::uint64_t cur = r.load(std::memory_order_relaxed);
       for (;;) {
         const std::uint64_t f = cur >> 32, e = cur & 0xFFFFFFFFu, lo = std::max<std::uint64_t>(f, from);

@@ -124,8 +124,9 @@ struct alignas(64) PushLine {
   double d[8];
 };
 
-// Per-block working set of the force sweep, reused from one evaluation to the next (grown at rebuilds only).
-struct BlockWork {
+// Per-block working set of the force sweep, reused from one evaluation to the next (grown at rebuilds only). On
+// lines of its own: the blocks on either side of the threads' boundary are written by different cores.
+struct alignas(64) BlockWork {
   std::vector<std::uint32_t> push_to;   // particle each queued push goes to (the first `queued` entries; the
   std::vector<PushLine> push;          // vectors only grow); the pushes, push_stride() doubles each
   std::size_t queued = 0;
@@ -323,14 +324,15 @@ class DemSystem {
   std::vector<PositionRadius> position_radius_;  // the sweep's: what the vector compaction reads
   std::vector<PositionRadius> wall_records_;     // per wall its point and its normal: the wall compaction's
   std::size_t contact_room_ = 0;  // candidates of the largest block
-  std::vector<std::size_t> thread_split_;  // thread_blocks()
+  std::vector<std::size_t> thread_split_, previous_split_;  // thread_blocks()
   std::vector<std::size_t> split_override_;  // set_thread_blocks()
   std::vector<double> block_cost_;
   std::vector<Vec3f> x_at_build_;
   double build_slack_ = 0;
   std::size_t rebuilds_ = 0;
   std::uint32_t sweep_generation_ = 0;         // sweeps so far (wrapping; BlockWork::swept and filled)
-  std::vector<std::uint64_t> thread_ranges_;  // the sweep's blocks left per thread (atomic_ref)
+  struct alignas(64) ThreadRange { std::uint64_t left = 0; };  // (a line each: every thread takes from its own)
+  std::vector<ThreadRange> thread_ranges_;  // the sweep's blocks left per thread (atomic_ref)
   ForceOutput out_;
   double released_ = 0;                // elastic energy of bonds when they broke
   bool need_rate_ = false;
