@@ -21,6 +21,16 @@
 
 namespace arkdem {
 
+namespace {
+// Room for n entries before a per-pair array is resized to n, as the pair list gets it (cell_grid.cpp): 10 % more
+// once less than 5 % is left. std::vector's own growth kept the first build's exact size, so the first later list
+// a few pairs longer reallocated each history array and faulted in its new pages (1e5 bed: 25 ms for one array,
+// 1.3 % of a 300-step run on one thread).
+template <class T>
+void reserve_room(std::vector<T>& v, std::size_t n) {
+  if (v.capacity() < n + n / 20 + 32) v.reserve(n + n / 10 + 64);
+}
+}  // namespace
 
 DemSystem::DemSystem(Scene scene_in) : scene_(std::move(scene_in)), table_(build_pair_table(scene_)) {
   const Scene& scene = scene_;
@@ -164,7 +174,11 @@ void DemSystem::update_neighbors_with(double max_d2) {
   grid_work_.compact_memory = n >= release_list_min_;  // (no cell-ordered copy of the positions either: see above)
   build_pairs_cell_grid(state_.x, props_.radius, state_.active, skin_, scratch_, box_, &grid_work_);
   // The output's history buffer (rewritten by every evaluation) serves as the new list's committed history.
-  if (history_) { transfer_history(pairs_, pair_hist_, scratch_, out_.pair_history); std::swap(pair_hist_, out_.pair_history); }
+  if (history_) {
+    reserve_room(out_.pair_history, scratch_.size());
+    transfer_history(pairs_, pair_hist_, scratch_, out_.pair_history);
+    std::swap(pair_hist_, out_.pair_history);
+  }
   std::swap(pairs_, scratch_);
   // From release_list_min_ particles (kReleaseListMin) the old list goes (its pages back at the trim below) instead
   // of serving the next build: with it kept, the records of the next sweep came on top of two lists (1e6 lattice,
@@ -174,9 +188,16 @@ void DemSystem::update_neighbors_with(double max_d2) {
   // Wall pairs through their own scratch list: through scratch_ the wall list would keep the capacity (and resident
   // pages) of a particle-pair list, a third one.
   build_wall_pairs(state_.x, props_.radius, state_.active, scene_.walls, skin_, wall_scratch_);
-  if (history_) { transfer_history(wall_pairs_, wall_hist_, wall_scratch_, out_.wall_history); std::swap(wall_hist_, out_.wall_history); }
+  if (history_) {
+    reserve_room(out_.wall_history, wall_scratch_.size());
+    transfer_history(wall_pairs_, wall_hist_, wall_scratch_, out_.wall_history);
+    std::swap(wall_hist_, out_.wall_history);
+  }
   std::swap(wall_pairs_, wall_scratch_);
-  if (!history_) { pair_hist_.assign(pairs_.size(), Vec3{}); wall_hist_.assign(wall_pairs_.size(), Vec3{}); }
+  if (!history_) {
+    reserve_room(pair_hist_, pairs_.size()); reserve_room(wall_hist_, wall_pairs_.size());
+    pair_hist_.assign(pairs_.size(), Vec3{}); wall_hist_.assign(wall_pairs_.size(), Vec3{});
+  }
 
   after_build();
   // Lists that grew were reallocated; the blocks they left are free but stay resident inside the heap (glibc gives
@@ -207,10 +228,16 @@ void DemSystem::after_build() {
   offsets_of(pairs_.first, first_offsets_);
   offsets_of(wall_pairs_.first, wall_offsets_);
   const std::size_t np = pairs_.size(), nw = wall_pairs_.size();
+  reserve_room(out_.pair_touch, np); reserve_room(out_.wall_touch, nw);
   out_.pair_touch.assign(np, 0); out_.wall_touch.assign(nw, 0);
+  reserve_room(out_.pair_history, np); reserve_room(out_.wall_history, nw);
   out_.pair_history.resize(np); out_.wall_history.resize(nw);
-  if (history_ && need_rate_) { out_.pair_rate.resize(np); out_.wall_rate.resize(nw); }
+  if (history_ && need_rate_) {
+    reserve_room(out_.pair_rate, np); reserve_room(out_.wall_rate, nw);
+    out_.pair_rate.resize(np); out_.wall_rate.resize(nw);
+  }
   if (need_contact_forces_) {
+    reserve_room(out_.pair_fn, np); reserve_room(out_.pair_ft, np); reserve_room(out_.wall_fn, nw); reserve_room(out_.wall_ft, nw);
     out_.pair_fn.resize(np); out_.pair_ft.resize(np); out_.wall_fn.resize(nw); out_.wall_ft.resize(nw);
   }
   mark_bonded_pairs();
