@@ -999,8 +999,8 @@ void DemSystem::sweep(const StateView& s, double h) {
   const std::vector<std::size_t>& split = thread_blocks(omp_get_max_threads());
   // Each thread sweeps its range of blocks (thread_blocks): first those that push into the next thread's range,
   // then the rest from the front; then it takes blocks from the back of another's while two or more are left there
-  // (a block's work is the same whoever does it). A block is finished by the thread that swept it, once it is ready (its own and its sources'
-  // sweeps done). With fixed ranges, a barrier before the blocks that wait for another thread's, and one for the
+  // (a block's work is the same whoever does it). A block is finished by the thread that swept it, once it is
+  // ready (its own and its sources' sweeps done). With fixed ranges, a barrier before the blocks that wait for another thread's, and one for the
   // position records, the threads waited 11-17 % of their time at N = 1e4 (for the boundary block's sources, and
   // for a core slowed by the host). Particle k's sum is the same sequence of additions either way. `generation`
   // marks this sweep's states of the blocks.
@@ -1016,7 +1016,7 @@ void DemSystem::sweep(const StateView& s, double h) {
   const bool split_fits = split.size() == requested + 1;
   for (std::size_t t = 0; t < requested; ++t) {
     ranges[t].left = split_fits ? (static_cast<std::uint64_t>(split[t]) << 32) | split[t + 1]
-                         : (static_cast<std::uint64_t>(nb * t / requested) << 32) | (nb * (t + 1) / requested);
+                                : (static_cast<std::uint64_t>(nb * t / requested) << 32) | (nb * (t + 1) / requested);
   }
 #pragma omp parallel if (nb > 1)
   {
@@ -1038,7 +1038,7 @@ void DemSystem::sweep(const StateView& s, double h) {
     if (nt != requested) {  // (the team is smaller than asked for: an even split of its own)
 #pragma omp barrier
       std::atomic_ref<std::uint64_t>(ranges[t].left).store((static_cast<std::uint64_t>(b_lo) << 32) | b_hi,
-                                                      std::memory_order_relaxed);
+                                                           std::memory_order_relaxed);
 #pragma omp barrier
     }
     // The records the vector compaction and gather read (NaN radius for an inactive particle), block by block: a
