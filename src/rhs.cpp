@@ -1000,10 +1000,10 @@ void DemSystem::sweep(const StateView& s, double h) {
   // Each thread sweeps its range of blocks (thread_blocks): first those that push into the next thread's range,
   // then the rest from the front; then it takes blocks from the back of another's while two or more are left there
   // (a block's work is the same whoever does it). A block is finished by the thread that swept it, once it is
-  // ready (its own and its sources' sweeps done). With fixed ranges, a barrier before the blocks that wait for another thread's, and one for the
-  // position records, the threads waited 11-17 % of their time at N = 1e4 (for the boundary block's sources, and
-  // for a core slowed by the host). Particle k's sum is the same sequence of additions either way. `generation`
-  // marks this sweep's states of the blocks.
+  // ready (its own and its sources' sweeps done). With fixed ranges, a barrier before the blocks that wait for
+  // another thread's, and one for the position records, the threads waited 11-17 % of their time at N = 1e4 (for
+  // the boundary block's sources, and for a core slowed by the host). Particle k's sum is the same sequence of
+  // additions either way. `generation` marks this sweep's states of the blocks.
   if (++sweep_generation_ == 0) {  // wrapped: no block may look swept or filled by this sweep
     for (BlockWork& bw : blocks_) bw.swept = bw.filled = bw.filling = 0;
     sweep_generation_ = 1;
