@@ -84,8 +84,8 @@ struct ForceOutput {
 // 4096 -> 16384 another 7-8 % on one and two threads (the pushes' loop 36 % less time; fifteenth session,
 // docs/performance.md; 32768 no faster, and 8192 slower than both 4096 and 16384 on a 70 560-particle lattice).
 // The block's sums (per thread; 96 bytes a particle with the energy balance, 64 without: push_stride) are 1.5 MB
-// then: 3 bytes per particle more at 1e6 on two threads. Small systems keep 1024 so that two threads still get several blocks each (2048 at 1e4: 20 % slower on
-// two threads).
+// then: 3 bytes per particle more at 1e6 on two threads. Small systems keep 1024 so that two threads still get
+// several blocks each (2048 at 1e4: 20 % slower on two threads).
 // Powers of two (after_build() finds a particle's block with a shift).
 inline std::size_t sweep_block_size(std::size_t n) { return n >= 65536 ? 16384 : 1024; }
 
