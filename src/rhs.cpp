@@ -376,10 +376,11 @@ struct ContactTotals {
 };
 
 // add() for contacts c0 .. c0 + m - 1 (c0 a multiple of 8) from a chunk's result and gather columns, eight at a time
-// (Energy = false: the energies' rows were not written; their sums stay 0).
+// (Energy = false: the energies' rows were not written; their sums stay 0; `rows` false: the slip power's row was
+// not written, its sum stays 0).
 template <bool Energy>
 [[gnu::target("avx512f,avx512dq,avx512vl")]] void add_totals8(ContactTotals& t, std::uint32_t c0, int m,
-                                                            const Results& res, const Columns& col) {
+                                                            const Results& res, const Columns& col, bool rows) {
   __m512d e = _mm512_load_pd(t.elastic), sl = _mm512_load_pd(t.slip), sp = _mm512_load_pd(t.slip_power);
   __m512d best = _mm512_load_pd(t.ratio);
   __m256i at = _mm256_load_si256(reinterpret_cast<const __m256i*>(t.at));
@@ -390,7 +391,7 @@ template <bool Energy>
     if constexpr (Energy) {
       e = _mm512_mask_add_pd(e, in, e, _mm512_load_pd(&res[EN][g]));
       sl = _mm512_mask_add_pd(sl, in, sl, _mm512_load_pd(&res[SL][g]));
-      sp = _mm512_mask_add_pd(sp, in, sp, _mm512_load_pd(&res[SP][g]));
+      if (rows) sp = _mm512_mask_add_pd(sp, in, sp, _mm512_load_pd(&res[SP][g]));
     }
     shortened += static_cast<std::size_t>(
         __builtin_popcount(_mm512_mask_cmp_pd_mask(in, _mm512_load_pd(&res[SH][g]), _mm512_setzero_pd(), _CMP_NEQ_UQ)));
@@ -415,7 +416,8 @@ template <bool Energy>
 // its unused results are dead code); the forces, torques and histories are the same numbers.
 // Rows = false: the rows only the per-contact outputs read (FN, NN, VT: the history's rate for ARKODE, the saved
 // collision forces) are not written (7 of the 21 rows a contact without the energy balance; 1e4 bed on one thread
-// 2 % faster).
+// 2 % faster), nor the slip power's (SP: only ARKODE's dissipation rate reads it, and only where the contacts have
+// a tangential history, which is where `rows` is set; 1e4 bed with the balance on one thread 0.8 % faster).
 template <class Law, bool Rot, PackType P, bool Wall, bool Energy>
 ARKDEM_INLINE void evaluate_columns(const PairParams& pp, const Columns& col, Results& res, int count,
                                   double h, bool rows) {
@@ -432,8 +434,8 @@ ARKDEM_INLINE void evaluate_columns(const PairParams& pp, const Columns& col, Re
     auto out = [&res, q](int k, const P& a) { std::memcpy(&res[k][q], &a, sizeof a); };
     auto out3 = [&out](int k, const Vec3T<P>& a) { out(k, a.x); out(k + 1, a.y); out(k + 2, a.z); };
     out3(F, r.force); out3(HI, r.history); out(SH, select(r.shortened, splat<P>(1.0), P{}));
-    if constexpr (Energy) { out(EN, r.energy); out3(FD, r.damping_force); out(SL, r.slip_loss); out(SP, r.slip_power); }
-    if (rows) { out(FN, r.f_normal); out3(NN, g.n); out3(VT, g.v_t); }
+    if constexpr (Energy) { out(EN, r.energy); out3(FD, r.damping_force); out(SL, r.slip_loss); }
+    if (rows) { out(FN, r.f_normal); out3(NN, g.n); out3(VT, g.v_t); if constexpr (Energy) out(SP, r.slip_power); }
     out(OV, g.overlap);
     if constexpr (Rot) {
       out3(TI, r.torque_i);
@@ -921,6 +923,9 @@ void DemSystem::sweep(const StateView& s, double h) {
   const int fixed_pair = table_.n_materials == 1 ? table_.lookup(0, 0) : -1;  // one material: one parameter set
   const bool want_forces = need_contact_forces_;
   const bool hist_rate = history_ && need_rate_;  // the history's rate is ARKODE's (y' of the history slots)
+  // the vector kernel's per-contact rows for the outputs (evaluate_columns' `rows`), and its slip power's: ARKODE's
+  // dissipation rate reads that, and it is 0 without a tangential history
+  const bool rows = hist_rate || want_forces;
   // the vector kernel needs one parameter set and one normal law; the scalar loop is its reference
   const bool vector = uses_vector_kernel();
   // the walls' one parameter set where the vector kernel runs and every wall has the same (-1: the plain loop)
@@ -1140,15 +1145,15 @@ void DemSystem::sweep(const StateView& s, double h) {
             for (int k = 0; k < 3; ++k) { col[VI + k][c] = v[i][k]; col[VJ + k][c] = v[j][k]; col[XI + k][c] = hist[k]; }
             if constexpr (Rot) for (int k = 0; k < 3; ++k) { col[WI + k][c] = w[i][k]; col[WJ + k][c] = w[j][k]; }
           }
-          columns(pp0, col, res, mp, h, hist_rate || want_forces);
+          columns(pp0, col, res, mp, h, rows);
           if (lanes == 8) {
-            if (energy) add_totals8<true>(totals, c0, m, res, col); else add_totals8<false>(totals, c0, m, res, col);
+            if (energy) add_totals8<true>(totals, c0, m, res, col, rows); else add_totals8<false>(totals, c0, m, res, col, rows);
           } else {
             for (int c = 0; c < m; ++c)
-              totals.add(c0 + c, energy ? res[EN][c] : 0.0, energy ? res[SL][c] : 0.0, energy ? res[SP][c] : 0.0,
+              totals.add(c0 + c, energy ? res[EN][c] : 0.0, energy ? res[SL][c] : 0.0, energy && rows ? res[SP][c] : 0.0,
                          res[SH][c] != 0, res[OV][c], col[RI][c], col[RJ][c]);
           }
-          if (hist_rate || want_forces)
+          if (rows)
             for (int c = 0; c < m; ++c) {
               auto R3 = [&res, c](int k) { return Vec3{res[k][c], res[k + 1][c], res[k + 2][c]}; };
               outputs(ct[c0 + c], res[FN][c], R3(F), R3(NN), R3(VT));
@@ -1229,7 +1234,7 @@ void DemSystem::sweep(const StateView& s, double h) {
             }
             col[RI][c] = dot(x[i] - wall.point, wall.normal); col[RJ][c] = rad[i]; col[MI][c] = mass[i];
           }
-          columns(pw, col, res, mp, h, hist_rate || want_forces);
+          columns(pw, col, res, mp, h, rows);
           for (int c = 0; c < m; ++c) {
             const std::uint32_t q = wc[c0 + c], i = wall_pairs_.first[q];
             auto R3 = [&res, c](int k) { return Vec3{res[k][c], res[k + 1][c], res[k + 2][c]}; };
@@ -1237,7 +1242,7 @@ void DemSystem::sweep(const StateView& s, double h) {
             if (hist_rate) o.wall_rate[q] = R3(VT);
             if (want_forces) { o.wall_fn[q] = res[FN][c]; o.wall_ft[q] = std::sqrt(norm2(R3(F) - res[FN][c] * R3(NN))); }
             shortened += res[SH][c] != 0;
-            if (energy) { elastic += res[EN][c]; slip += res[SL][c]; slip_power += res[SP][c]; }
+            if (energy) { elastic += res[EN][c]; slip += res[SL][c]; if (rows) slip_power += res[SP][c]; }
             const double ratio = res[OV][c] / rad[i];
             if (ratio > overlap_ratio) { overlap_ratio = ratio; overlap_particle = i; }
             to_packed<true>(sums + stride * (i - k0), energy ? push_on_i<Rot, true>(res, c) : push_on_i<Rot, false>(res, c), Rot, energy);
