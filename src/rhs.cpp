@@ -417,7 +417,8 @@ template <bool Energy>
 // Rows = false: the rows only the per-contact outputs read (FN, NN, VT: the history's rate for ARKODE, the saved
 // collision forces) are not written (7 of the 21 rows a contact without the energy balance; 1e4 bed on one thread
 // 2 % faster), nor the slip power's (SP: only ARKODE's dissipation rate reads it, and only where the contacts have
-// a tangential history, which is where `rows` is set; 1e4 bed with the balance on one thread 0.8 % faster).
+// a tangential history, which is where `rows` is set; 1e4 bed with the balance on one thread 0.2-0.9 % faster,
+// within the noise).
 template <class Law, bool Rot, PackType P, bool Wall, bool Energy>
 ARKDEM_INLINE void evaluate_columns(const PairParams& pp, const Columns& col, Results& res, int count,
                                   double h, bool rows) {
