@@ -65,12 +65,23 @@ double gamma_for_restitution(ContactModel model, double e, bool cutoff) {
     std::lock_guard<std::mutex> lock(mu);
     if (auto it = cache.find(key); it != cache.end()) return it->second;
   }
-  // e(gamma) decreases monotonically; bracket then bisect to 1e-10 relative.
-  double lo = 0, hi = 0.5;
-  while (restitution_for_gamma(model, hi, cutoff) > e) hi *= 2;
-  while (hi - lo > 1e-10 * hi) {
-    const double mid = 0.5 * (lo + hi);
-    if (restitution_for_gamma(model, mid, cutoff) > e) lo = mid; else hi = mid;
+  // e(gamma) decreases monotonically. A bracket around the closed form (exact for Hertz without the cut-off, near
+  // it with; the linear one likewise), then regula falsi with the Illinois modification to 1e-10 relative: about
+  // ten impacts in all, where bisecting from [0, 0.5] took about forty (some 50 ms at every start of a run).
+  auto excess = [&](double g) { return restitution_for_gamma(model, g, cutoff) - e; };
+  const double guess = model == ContactModel::HertzMindlin ? musen_gamma_for_restitution(e) : linear_gamma_for_restitution(e);
+  double lo = 0.98 * guess, hi = 1.02 * guess;
+  double f_lo = excess(lo), f_hi = excess(hi);
+  while (f_hi > 0) { lo = hi; f_lo = f_hi; hi *= 2; f_hi = excess(hi); }
+  if (!(f_lo > 0)) { hi = lo; f_hi = f_lo; lo = 0; f_lo = excess(0.0); }  // (1 - e > 0 at gamma = 0)
+  int moved = 0;  // the end the last step moved: -1 the lower, +1 the upper (twice the same: halve the other f)
+  for (int it = 0; it < 200 && hi - lo > 1e-10 * hi && f_lo > 0 && f_hi < 0; ++it) {
+    double g = hi - f_hi * (hi - lo) / (f_hi - f_lo);
+    if (!(g > lo && g < hi)) g = 0.5 * (lo + hi);
+    const double f = excess(g);
+    if (f > 0) { lo = g; f_lo = f; if (moved == -1) f_hi *= 0.5; moved = -1; }
+    else if (f < 0) { hi = g; f_hi = f; if (moved == 1) f_lo *= 0.5; moved = 1; }
+    else { lo = hi = g; }
   }
   const double g = 0.5 * (lo + hi);
   std::lock_guard<std::mutex> lock(mu);

@@ -62,6 +62,24 @@ TEST(DampingCalibration, InverseReproducesRequestedRestitution) {
   EXPECT_EQ(gamma_for_restitution(ContactModel::HertzMindlin, 1.0, true), 0.0);
 }
 
+TEST(DampingCalibration, RootAgreesWithPlainBisection) {
+  // The calibration's regula falsi against bisection of the same impact from [0, 0.5] (doubled until it brackets)
+  // to 1e-12 relative: the same root of the same function, to the calibration's own tolerance (1e-10).
+  for (auto m : {ContactModel::HertzMindlin, ContactModel::Linear})
+    for (bool cut : {false, true})
+      for (double e : {0.1, 0.5, 0.9}) {
+        if (m == ContactModel::Linear && !cut) continue;  // (the closed form)
+        double lo = 0, hi = 0.5;
+        while (restitution_for_gamma(m, hi, cut) > e) hi *= 2;
+        while (hi - lo > 1e-12 * hi) {
+          const double mid = 0.5 * (lo + hi);
+          (restitution_for_gamma(m, mid, cut) > e ? lo : hi) = mid;
+        }
+        const double bisected = 0.5 * (lo + hi);
+        EXPECT_NEAR(gamma_for_restitution(m, e, cut), bisected, 2e-10 * bisected) << e << " " << cut;
+      }
+}
+
 TEST(DampingCalibration, LinearWithoutCutoffMatchesClosedForm) {
   // The numerical impact against e = exp(-zeta pi / sqrt(1 - zeta^2)) for gamma = 2 zeta.
   for (double e : {0.2, 0.5, 0.9})

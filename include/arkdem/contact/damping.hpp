@@ -32,7 +32,7 @@ double musen_gamma_for_restitution(double e);
 //   Hertz:  s'' = -[s^{3/2} + gamma sqrt(3/2) s^{1/4} s'],   linear:  s'' = -[s + gamma s'],
 // the bracket clipped at 0 when `tensile_cutoff`.
 double restitution_for_gamma(ContactModel model, double gamma, bool tensile_cutoff);
-// The gamma whose impact gives restitution e (bisection on the function above; cached).
+// The gamma whose impact gives restitution e (a root of the function above, to 1e-10 relative; cached).
 double gamma_for_restitution(ContactModel model, double e, bool tensile_cutoff);
 
 }  // namespace arkdem
