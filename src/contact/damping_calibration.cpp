@@ -74,6 +74,7 @@ double gamma_for_restitution(ContactModel model, double e, bool cutoff) {
   double f_lo = excess(lo), f_hi = excess(hi);
   while (f_hi > 0) { lo = hi; f_lo = f_hi; hi *= 2; f_hi = excess(hi); }
   if (!(f_lo > 0)) { hi = lo; f_hi = f_lo; lo = 0; f_lo = excess(0.0); }  // (1 - e > 0 at gamma = 0)
+  if (f_hi == 0) lo = hi;  // (an end on the root)
   int moved = 0;  // the end the last step moved: -1 the lower, +1 the upper (twice the same: halve the other f)
   for (int it = 0; it < 200 && hi - lo > 1e-10 * hi && f_lo > 0 && f_hi < 0; ++it) {
     double g = hi - f_hi * (hi - lo) / (f_hi - f_lo);
