@@ -1002,7 +1002,10 @@ void DemSystem::sweep(const StateView& s, double h) {
   if (thread_pending_.size() < thread_contacts_.size()) thread_pending_.resize(thread_contacts_.size());
   if (thread_walls_.size() < thread_contacts_.size()) thread_walls_.resize(thread_contacts_.size());
   if (thread_damping_.size() < thread_contacts_.size()) thread_damping_.resize(thread_contacts_.size());
-  const std::vector<std::size_t>& split = thread_blocks(omp_get_max_threads());
+  // One block (a small system): one thread, without the team's bookkeeping (its barriers cost a small system's
+  // runs on two threads 5 %).
+  const int team = nb > 1 ? omp_get_max_threads() : 1;
+  const std::vector<std::size_t>& split = thread_blocks(team);
   // Each thread sweeps its range of blocks (thread_blocks): first those that push into the next thread's range,
   // then the rest from the front; then it takes blocks from the back of another's while two or more are left there
   // (a block's work is the same whoever does it). A block is finished by the thread that swept it, once it is
@@ -1018,7 +1021,7 @@ void DemSystem::sweep(const StateView& s, double h) {
   if (thread_ranges_.size() < static_cast<std::size_t>(omp_get_max_threads()))
     thread_ranges_.resize(static_cast<std::size_t>(omp_get_max_threads()));
   ThreadRange* const ranges = thread_ranges_.data();  // per thread: (front << 32) | end of its blocks left
-  const std::size_t requested = static_cast<std::size_t>(omp_get_max_threads());
+  const std::size_t requested = static_cast<std::size_t>(team);
   const bool split_fits = split.size() == requested + 1;
   for (std::size_t t = 0; t < requested; ++t) {
     ranges[t].left = split_fits ? (static_cast<std::uint64_t>(split[t]) << 32) | split[t + 1]
