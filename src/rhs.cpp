@@ -139,8 +139,8 @@ void DemSystem::update_neighbors(bool force_rebuild) {
 
 void DemSystem::update_neighbors_with(double max_d2) {
   const std::size_t n = state_.size();
-  const double room = skin_ - build_slack_;  // what the true displacements may use, rounding of x_build allowed for
-  if (room > 0 && 4.0 * max_d2 <= room * room) return;
+  // what the true displacements may use, rounding of x_build allowed for (displacement2_limit(): the same test)
+  if (max_d2 <= displacement2_limit()) return;
   ++rebuilds_;
   // Peak memory at a rebuild of a large system, where the old and the new list are both held: the sweep's position
   // records (refilled by every sweep) are released for it, and the old list is not kept for the next build (below).

@@ -184,6 +184,12 @@ class DemSystem {
   // The same decision from a largest squared displacement since the last build that the caller computed (velocity
   // Verlet measures it while it drifts, saving a pass over the positions).
   void update_neighbors_with(double max_displacement2);
+  // The largest squared displacement since the last build that update_neighbors_with lets pass without a rebuild
+  // (-1 where none passes): a caller may give it any number up to this one instead of a smaller exact one.
+  double displacement2_limit() const {
+    const double room = skin_ - build_slack_;
+    return room > 0 ? 0.25 * (room * room) : -1.0;
+  }
   // Positions at the last build, in single precision (12 bytes per particle fewer); the test allows for their
   // rounding: a rebuild comes when 2 max|x - x_build| + build_slack_ > skin.
   const std::vector<Vec3f>& positions_at_build() const { return x_at_build_; }

@@ -111,14 +111,48 @@ ARKDEM_AVX2 Aos kick12(double* u, const double* g, const double* d, Pack4 s4, Pa
   return {n0, n1, n2};
 }
 
+// The field's work over four particles' drifts, m g . dx summed over particles, is g . (sum of m dx): the sum of
+// m dx is kept in the registers' own layout (lanes x y z x | y z x y | z x y z), so that no transposition is needed,
+// and its components are gathered once, at the end of the range.
+ARKDEM_AVX2 void add_mass_dx(Aos& s, Pack4 m4, Pack4 dx0, Pack4 dx1, Pack4 dx2) {
+  const Spread m = spread(m4);
+  s.r0 += m.a * dx0; s.r1 += m.b * dx1; s.r2 += m.c * dx2;
+}
+ARKDEM_AVX2 double field_of(const Vec3& g, const Aos& s) {
+  const Vec3 mdx{(s.r0[0] + s.r0[3]) + (s.r1[2] + s.r2[1]), (s.r0[1] + s.r1[0]) + (s.r1[3] + s.r2[2]),
+                 (s.r0[2] + s.r1[1]) + (s.r2[0] + s.r2[3])};
+  return field_work(1.0, g, mdx);
+}
+// The largest squared displacement of four particles bounded without a transposition: each component's square
+// is at most their largest, q, so |e|^2 = (ex^2 + ey^2) + ez^2 <= 3 q, rounding included (rounding is monotonic).
+ARKDEM_AVX2 Pack4 largest_square(Pack4 q0, Pack4 q1, Pack4 q2) {
+  const Pack4 m = q0 < q1 ? q1 : q0;
+  return m < q2 ? q2 : m;
+}
+// The exact largest |x - x_build|^2 over the active particles of [k0, k1) (k1 - k0 a multiple of 4; groups with an
+// inactive particle left out: the plain loop has their numbers), as kick4 forms it.
+ARKDEM_AVX2 Pack4 exact_d2(const KickArrays& a, std::size_t k0, std::size_t k1) {
+  Pack4 d2 = {};
+  for (std::size_t i = k0; i + 4 <= k1; i += 4) {
+    if (!(a.active[i] & a.active[i + 1] & a.active[i + 2] & a.active[i + 3])) continue;
+    const std::size_t q = 3 * i;
+    const Pack4 e0 = load4(a.x + q) - load4f(a.x_build + q), e1 = load4(a.x + q + 4) - load4f(a.x_build + q + 4),
+                e2 = load4(a.x + q + 8) - load4f(a.x_build + q + 8);
+    const Soa s = transpose(e0 * e0, e1 * e1, e2 * e2);
+    const Pack4 r2 = (s.x + s.y) + s.z;
+    d2 = d2 < r2 ? r2 : d2;
+  }
+  return d2;
+}
+
 template <bool Rot, bool Drift, bool Work>
 [[gnu::target("avx2")]] KickSums kick4(const KickArrays& a, double c, double drift, std::size_t k0, std::size_t k1) {
   double* __restrict x = a.x; double* __restrict v = a.v; double* __restrict w = a.w;
   const double* __restrict f = a.f; const double* __restrict t = a.t;
   const double* __restrict fd = a.fd; const double* __restrict td = a.td;
   const Pack4 cv = splat<Pack4>(c), dv = splat<Pack4>(drift);
-  const Vec3T<Pack4> g4{splat<Pack4>(a.field.x), splat<Pack4>(a.field.y), splat<Pack4>(a.field.z)};
-  Pack4 work = {}, d2 = {}, fw = {};
+  Pack4 work = {}, d2 = {};
+  Aos mdx{};  // sum of m dx, by register lane (field_sums)
   KickSums tail{};
   std::size_t i = k0;
   for (; i + 4 <= k1; i += 4) {
@@ -139,15 +173,14 @@ template <bool Rot, bool Drift, bool Work>
       const Soa s = transpose(e0 * e0, e1 * e1, e2 * e2);
       const Pack4 r2 = (s.x + s.y) + s.z;  // the loop's ((0 + ex^2) + ey^2) + ez^2, lane by lane
       d2 = d2 < r2 ? r2 : d2;
-      const Soa d = transpose(dx0, dx1, dx2);
-      fw += field_work(load4(a.mass + i), g4, Vec3T<Pack4>{d.x, d.y, d.z});
+      add_mass_dx(mdx, load4(a.mass + i), dx0, dx1, dx2);
     }
   }
   const KickSums rest = kick_loop<Rot, Drift, Work>(a, c, drift, i, k1);
   KickSums out;
   out.work = hsum(work) + tail.work + rest.work;
   out.max_d2 = std::max({d2[0], d2[1], d2[2], d2[3], tail.max_d2, rest.max_d2});
-  out.field = hsum(fw) + tail.field + rest.field;
+  out.field = field_of(a.field, mdx) + tail.field + rest.field;
   return out;
 }
 // kick4<Rot, false> over [k0, k1) with c1 and kick4<Rot, true> with c2 and the drift over each chunk, group of four
@@ -157,12 +190,11 @@ template <bool Rot, bool Drift, bool Work>
 // each kick.
 template <bool Rot, bool Work>
 [[gnu::target("avx2")]] KickSums kick4_twice(const KickArrays& a, double c1, double c2, double drift, std::size_t k0,
-                                             std::size_t k1, std::size_t chunk, double* parts) {
+                                             std::size_t k1, std::size_t chunk, double* parts, double d2_limit) {
   double* __restrict x = a.x; double* __restrict v = a.v; double* __restrict w = a.w;
   const double* __restrict f = a.f; const double* __restrict t = a.t;
   const double* __restrict fd = a.fd; const double* __restrict td = a.td;
   const Pack4 cv1 = splat<Pack4>(c1), cv2 = splat<Pack4>(c2), dv = splat<Pack4>(drift);
-  const Vec3T<Pack4> g4{splat<Pack4>(a.field.x), splat<Pack4>(a.field.y), splat<Pack4>(a.field.z)};
   Pack4 work1 = {};
   Pack4 bad = {};  // u - u of the new x and w: 0 while they are finite, NaN from the first that is not
   bool finite = true;  // the same for the particles through the plain loop
@@ -170,7 +202,8 @@ template <bool Rot, bool Work>
   std::size_t i = k0;
   for (std::size_t c0 = k0; c0 < k1; c0 += chunk) {
     const std::size_t c_end = std::min(k1, c0 + chunk);
-    Pack4 work2 = {}, d2 = {}, fw = {};
+    Pack4 work2 = {}, sq = {};  // sq: the largest squared component of a displacement, lane by lane
+    Aos mdx{};
     KickSums tail2{};
     for (i = c0; i + 4 <= c_end; i += 4) {
       if (!(a.active[i] & a.active[i + 1] & a.active[i + 2] & a.active[i + 3])) {
@@ -199,11 +232,9 @@ template <bool Rot, bool Work>
       store4(x + q, x0); store4(x + q + 4, x1); store4(x + q + 8, x2);
       bad += (x0 - x0) + (x1 - x1) + (x2 - x2);
       const Pack4 e0 = x0 - load4f(a.x_build + q), e1 = x1 - load4f(a.x_build + q + 4), e2 = x2 - load4f(a.x_build + q + 8);
-      const Soa s = transpose(e0 * e0, e1 * e1, e2 * e2);
-      const Pack4 r2 = (s.x + s.y) + s.z;
-      d2 = d2 < r2 ? r2 : d2;
-      const Soa d = transpose(dx0, dx1, dx2);
-      fw += field_work(load4(a.mass + i), g4, Vec3T<Pack4>{d.x, d.y, d.z});
+      const Pack4 m = largest_square(e0 * e0, e1 * e1, e2 * e2);
+      sq = sq < m ? m : sq;
+      add_mass_dx(mdx, load4(a.mass + i), dx0, dx1, dx2);
     }
     // (i < c_end only in the range's last chunk: its last particles, as each kick's own remainder loop)
     if (i < c_end) rest1 = kick_loop<Rot, false, Work>(a, c1, 0, i, c_end);
@@ -211,8 +242,15 @@ template <bool Rot, bool Work>
     finite = finite && finite_xw(a, i, c_end);
     double* part = parts + 3 * ((c0 - k0) / chunk);
     part[0] = hsum(work2) + tail2.work + rest2.work;
-    part[1] = std::max({d2[0], d2[1], d2[2], d2[3], tail2.max_d2, rest2.max_d2});
-    part[2] = hsum(fw) + tail2.field + rest2.field;
+    // The groups' largest |e|^2: its bound where that cannot exceed d2_limit, otherwise (rarer: only as the
+    // displacements near the skin's half) measured again over the chunk's groups, exactly.
+    double groups = 3.0 * std::max({sq[0], sq[1], sq[2], sq[3]});
+    if (!(groups <= d2_limit)) {
+      const Pack4 d2 = exact_d2(a, c0, i);
+      groups = std::max({d2[0], d2[1], d2[2], d2[3]});
+    }
+    part[1] = std::max({groups, tail2.max_d2, rest2.max_d2});
+    part[2] = field_of(a.field, mdx) + tail2.field + rest2.field;
   }
   KickSums out{hsum(work1) + tail1.work + rest1.work, 0, 0};
   out.finite = finite && bad[0] == 0 && bad[1] == 0 && bad[2] == 0 && bad[3] == 0;
@@ -235,7 +273,7 @@ KickSums kick_reference(const KickArrays& a, double c, double drift, std::size_t
 }
 
 KickSums kick_twice(const KickArrays& a, double c1, double c2, double drift, std::size_t k0, std::size_t k1,
-                    std::size_t chunk, double* parts) {
+                    std::size_t chunk, double* parts, double d2_limit) {
   if (!kick_vectorised() || chunk % 4 != 0) {
     const KickSums first = kick(a, c1, 0, k0, k1);
     for (std::size_t c0 = k0; c0 < k1; c0 += chunk) {
@@ -248,10 +286,10 @@ KickSums kick_twice(const KickArrays& a, double c1, double c2, double drift, std
     return out;
   }
   const bool rot = a.w != nullptr;
-  if (a.fd) return rot ? kick4_twice<true, true>(a, c1, c2, drift, k0, k1, chunk, parts)
-                       : kick4_twice<false, true>(a, c1, c2, drift, k0, k1, chunk, parts);
-  return rot ? kick4_twice<true, false>(a, c1, c2, drift, k0, k1, chunk, parts)
-             : kick4_twice<false, false>(a, c1, c2, drift, k0, k1, chunk, parts);
+  if (a.fd) return rot ? kick4_twice<true, true>(a, c1, c2, drift, k0, k1, chunk, parts, d2_limit)
+                       : kick4_twice<false, true>(a, c1, c2, drift, k0, k1, chunk, parts, d2_limit);
+  return rot ? kick4_twice<true, false>(a, c1, c2, drift, k0, k1, chunk, parts, d2_limit)
+             : kick4_twice<false, false>(a, c1, c2, drift, k0, k1, chunk, parts, d2_limit);
 }
 
 namespace {

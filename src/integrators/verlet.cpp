@@ -111,13 +111,17 @@ void new_forces(DemSystem& sys, double dt, double max_d2, double closing_kick, d
     // The passes kick the block as the sweep hands it over (its own indices from 0). With the next step begun, the
     // damping forces are read by this pass only (the next step's opening kick is in it; settle() reads the forces
     // and torques alone): they need not be kept.
-    auto pass = [&sys, closing_kick, next_dt, opening](std::size_t k0, std::size_t k1, const DemSystem::BlockForces& f) {
+    // The opening drift's displacements need be exact only where they may exceed the rebuild test's limit (the
+    // same at the next step's test: no build comes in between).
+    const double d2_limit = sys.displacement2_limit();
+    auto pass = [&sys, closing_kick, next_dt, opening, d2_limit](std::size_t k0, std::size_t k1,
+                                                                 const DemSystem::BlockForces& f) {
       const KickArrays a = kick_arrays(sys, k0, f);
       if (!opening) return DemSystem::BlockPassResult{kick(a, closing_kick, 0.0, 0, k1 - k0).work};
       // both kicks in one pass: the numbers of the closing kick followed by each chunk's opening kick and drift; it
       // vouches for the finiteness of the new x and w (the sweep's check is then skipped)
       const KickSums r = kick_twice(a, closing_kick, 0.5 * next_dt, next_dt, 0, k1 - k0, kSumChunk,
-                                    opening + 3 * (k0 / kSumChunk));
+                                    opening + 3 * (k0 / kSumChunk), d2_limit);
       return DemSystem::BlockPassResult{r.work, true, r.finite};
     };
     const double work = sys.compute_forces(dt, pass, opening == nullptr);

@@ -4,6 +4,7 @@
 // displacement, field work) are added in another order, so they agree to rounding (the maximum exactly).
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <cmath>
 #include <cstring>
 #include <limits>
@@ -99,6 +100,51 @@ TEST(Kick, TwoKicksInOnePassAreTheSeparateCalls) {
         EXPECT_EQ(std::memcmp(&first.work, &both.work, sizeof(double)), 0) << tag << ": " << first.work << " " << both.work;
         EXPECT_NE(first.work, 0) << tag;
       }
+}
+
+// With a limit on the squared displacements (the neighbour list's rebuild test), kick_twice may give a chunk a bound
+// in place of its exact largest squared displacement, but only a bound that stays within the limit: a chunk whose
+// exact value exceeds the limit gets the exact value, and every other chunk a number from its exact value up to the
+// limit. So "is any displacement beyond the limit?" has the same answer. Limits below, between and above the
+// chunks' exact values (both branches taken); everything else bitwise as without the limit.
+TEST(Kick, TwoKicksInOnePassBoundOnlyBelowTheLimit) {
+  const std::size_t n = 203, chunk = 16;
+  const double c1 = 0.5 * 1.7e-5, c2 = 0.5 * 1.3e-5, drift = 1.3e-5;
+  const std::size_t nc = (n + chunk - 1) / chunk;
+  for (bool rot : {false, true}) {
+    Particles a(n, 9);
+    std::vector<double> exact(3 * nc);
+    kick_twice(a.arrays(rot), c1, c2, drift, 0, n, chunk, exact.data(), -1.0);
+    std::vector<double> d2;
+    for (std::size_t k = 0; k < nc; ++k) d2.push_back(exact[3 * k + 1]);
+    std::sort(d2.begin(), d2.end());
+    ASSERT_LT(d2.front(), d2.back());
+    int bounded = 0, measured = 0;
+    for (double limit : {0.5 * d2.front(), d2[nc / 2], 2.0 * d2.back()}) {
+      Particles b(n, 9);
+      std::vector<double> parts(3 * nc);
+      kick_twice(b.arrays(rot), c1, c2, drift, 0, n, chunk, parts.data(), limit);
+      Particles c(n, 9);
+      std::vector<double> plain(3 * nc);
+      kick_twice(c.arrays(rot), c1, c2, drift, 0, n, chunk, plain.data(), -1.0);
+      EXPECT_TRUE(same_bits(b.x, c.x) && same_bits(b.v, c.v) && same_bits(b.w, c.w));
+      for (std::size_t k = 0; k < nc; ++k) {
+        const double e = exact[3 * k + 1], got = parts[3 * k + 1];
+        EXPECT_EQ(std::memcmp(&parts[3 * k], &plain[3 * k], sizeof(double)), 0);      // work
+        EXPECT_EQ(std::memcmp(&parts[3 * k + 2], &plain[3 * k + 2], sizeof(double)), 0);  // field
+        if (e > limit) {
+          EXPECT_EQ(got, e) << "chunk " << k << ", limit " << limit;
+        } else {
+          EXPECT_GE(got, e) << "chunk " << k;
+          EXPECT_LE(got, limit) << "chunk " << k;
+        }
+        bounded += got != e;
+        measured += e > limit;
+      }
+    }
+    EXPECT_GT(bounded, 0);
+    EXPECT_GT(measured, 0);
+  }
 }
 
 // kick_twice vouches for the finiteness of the new x and w (the force sweep then skips its own check): a NaN or an

@@ -45,7 +45,10 @@ bool kick_vectorised();
 // drift; chunk j's sums into parts[3 j .. 3 j + 2]: work, max_d2, field). The same numbers, bitwise, as those calls
 // one after the other (the particles are independent, and each sum keeps its lanes and order); the arrays are read
 // once instead of twice. `chunk` a multiple of 4. Its `finite` covers the whole range.
+// d2_limit: a chunk's max_d2 is exact where it exceeds d2_limit; where it does not, parts[3 j + 1] may be any number
+// from the exact one up to d2_limit (a bound that is cheaper to form). A neighbour list's rebuild test, which asks
+// only whether the displacements exceed its limit, is then decided as by the exact numbers; d2_limit < 0: exact.
 KickSums kick_twice(const KickArrays& a, double c1, double c2, double drift, std::size_t k0, std::size_t k1,
-                    std::size_t chunk, double* parts);
+                    std::size_t chunk, double* parts, double d2_limit = -1);
 
 }  // namespace arkdem
