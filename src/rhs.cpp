@@ -50,6 +50,7 @@ DemSystem::DemSystem(Scene scene_in) : scene_(std::move(scene_in)), table_(build
     const double m = 4.0 / 3.0 * std::numbers::pi * p.radius * p.radius * p.radius * rho;
     props_.radius[i] = p.radius;
     props_.mass[i] = m;
+    total_mass_ += m;
     props_.inv_mass[i] = p.fixed ? 0.0 : 1.0 / m;  // a fixed particle never accelerates
     props_.inv_inertia[i] = p.fixed || scene.simulator.lock_rotation ? 0.0 : 1.0 / (0.4 * m * p.radius * p.radius);
     if (norm2(p.force) > 0) { loaded_.push_back(static_cast<std::uint32_t>(i)); loaded_force_.push_back(p.force); }
@@ -130,18 +131,23 @@ void DemSystem::update_neighbors(bool force_rebuild) {
   double max_d2 = std::numeric_limits<double>::infinity();
   if (!force_rebuild) {
     max_d2 = 0;
+    const Vec3 u = drift_centre();  // (the measure of KickSums::max_d2; 0 unless an integrator books its drift)
 #pragma omp parallel for reduction(max : max_d2) schedule(static) if (n >= kParallelMin)
     for (std::size_t i = 0; i < n; ++i)
-      if (state_.active[i]) max_d2 = std::max(max_d2, norm2(state_.x[i] - x_at_build_[i]));
+      if (state_.active[i]) max_d2 = std::max(max_d2, norm2((state_.x[i] - x_at_build_[i]) - u));
   }
   update_neighbors_with(max_d2);
 }
 
-void DemSystem::update_neighbors_with(double max_d2) {
+void DemSystem::update_neighbors_with(double max_d2, const Vec3& mass_dx) {
   const std::size_t n = state_.size();
-  // what the true displacements may use, rounding of x_build allowed for (displacement2_limit(): the same test)
-  if (max_d2 <= displacement2_limit()) return;
+  // what the true displacements may use, rounding of x_build allowed for (displacement2_limit())
+  if (max_d2 <= displacement2_limit()) {
+    drift_sum_ += mass_dx;
+    return;
+  }
   ++rebuilds_;
+  drift_sum_ = Vec3{};  // (the displacements start again from the new build's positions)
   // Peak memory at a rebuild of a large system, where the old and the new list are both held: the sweep's position
   // records (refilled by every sweep) are released for it, and the old list is not kept for the next build (below).
   if (n >= release_list_min_) std::vector<PositionRadius>().swap(position_radius_);
@@ -308,6 +314,7 @@ void DemSystem::restore_checkpoint(const SystemCheckpoint& c) {
   shift_ = c.shift;
   x_at_build_ = c.x_at_build;
   build_slack_ = c.build_slack;
+  drift_sum_ = c.drift_sum;
   pairs_ = c.pairs;
   wall_pairs_ = c.wall_pairs;
   pair_hist_ = c.pair_history;

@@ -181,15 +181,28 @@ class DemSystem {
   // Rebuilds the candidate lists if any particle may have moved more than skin/2 since the last build. Positions
   // are wrapped into the periodic box at a rebuild (between rebuilds they move continuously).
   void update_neighbors(bool force_rebuild = false);
-  // The same decision from a largest squared displacement since the last build that the caller computed (velocity
-  // Verlet measures it while it drifts, saving a pass over the positions).
-  void update_neighbors_with(double max_displacement2);
+  // The same decision from the displacements' measure that the caller computed with drift_centre() (velocity
+  // Verlet measures it while it drifts, saving a pass over the positions), and the sum of m dx of that drift: added
+  // to the centre where the lists stay, dropped where they are rebuilt (the centre starts again at 0).
+  void update_neighbors_with(double max_displacement2, const Vec3& mass_dx = {});
   // The largest squared displacement since the last build that update_neighbors_with lets pass without a rebuild
   // (-1 where none passes): a caller may give it any number up to this one instead of a smaller exact one.
+  // The displacements' measure is max |e - u|^2 (e = x - x_build, u = drift_centre(); KickSums::max_d2). For any u
+  // a pair approaches by at most 2 max|e - u| and a particle a wall by max|e| <= max|e - u| + |u|; so the lists miss
+  // nothing while 2 sqrt(measure) and sqrt(measure) + |u| stay within skin - slack: measure <= the smaller of
+  // room^2 / 4 and (room - |u|)^2. With u = 0 the plain test, 2 max|e| <= room. A centre that follows the particles'
+  // common drift (a falling packing) lets them move together without rebuilds.
+  // Without walls only the pairs' bound applies.
   double displacement2_limit() const {
     const double room = skin_ - build_slack_;
-    return room > 0 ? 0.25 * (room * room) : -1.0;
+    if (!(room > 0)) return -1.0;
+    if (scene_.walls.empty()) return 0.25 * (room * room);
+    const double wall = room - norm(drift_centre());
+    return wall > 0 ? std::min(0.25 * (room * room), wall * wall) : -1.0;
   }
+  // The centre: the particles' mass-weighted drift since the last build as the integrator books it (the sums of m dx
+  // of its drifts, through update_neighbors_with, over the system's mass); 0 where none books it (RK methods).
+  Vec3 drift_centre() const { return total_mass_ > 0 ? drift_sum_ * (1.0 / total_mass_) : Vec3{}; }
   // Positions at the last build, in single precision (12 bytes per particle fewer); the test allows for their
   // rounding: a rebuild comes when 2 max|x - x_build| + build_slack_ > skin.
   const std::vector<Vec3f>& positions_at_build() const { return x_at_build_; }
@@ -335,6 +348,8 @@ class DemSystem {
   std::vector<double> block_cost_;
   std::vector<Vec3f> x_at_build_;
   double build_slack_ = 0;
+  Vec3 drift_sum_{};        // the booked sums of m dx since the last build (checkpointed: the next test's centre)
+  double total_mass_ = 0;   // of every particle (drift_centre())
   std::size_t rebuilds_ = 0;
   std::uint32_t sweep_generation_ = 0;         // sweeps so far (wrapping; BlockWork::swept and filled)
   struct alignas(64) ThreadRange { std::uint64_t left = 0; };  // (a line each: every thread takes from its own)
@@ -369,6 +384,7 @@ template <class Out>
 void DemSystem::write_checkpoint(Out& out) const {
   out("x", state_.x); out("v", state_.v); out("w", state_.w); out("active", state_.active);
   out("shift", shift_); out("x_at_build", x_at_build_); out("build_slack", build_slack_);
+  out("drift_sum", std::vector<Vec3>{drift_sum_});
   out("pairs_first", pairs_.first); out("pairs_second", pairs_.second);
   out("wall_pairs_particle", wall_pairs_.first); out("wall_pairs_wall", wall_pairs_.second);
   out("pair_history", pair_hist_); out("wall_history", wall_hist_);

@@ -16,6 +16,7 @@ KickSums kick_loop(const KickArrays& a, double c, double drift, std::size_t k0, 
   const double* __restrict f = a.f; const double* __restrict t = a.t;
   const double* __restrict fd = a.fd; const double* __restrict td = a.td;
   double work = 0, d2 = 0, fw = 0;
+  Vec3 mdx{};
   for (std::size_t i = k0; i < k1; ++i) {
     if (!a.active[i]) continue;
     const double cm = c * a.inv_mass[i];
@@ -41,14 +42,15 @@ KickSums kick_loop(const KickArrays& a, double c, double drift, std::size_t k0, 
         dx[k] = drift * v[3 * i + k];
         const double xn = x[3 * i + k] + dx[k];
         x[3 * i + k] = xn;
-        const double e = xn - static_cast<double>(a.x_build[3 * i + k]);
-        r2 += e * e;
+        const double d = (xn - static_cast<double>(a.x_build[3 * i + k])) - a.centre[k];
+        r2 += d * d;
       }
       d2 = std::max(d2, r2);
       fw += field_work(a.mass[i], a.field, dx);
+      for (int k = 0; k < 3; ++k) mdx[k] += a.mass[i] * dx[k];
     }
   }
-  return {work, d2, fw};
+  return {work, d2, fw, mdx};
 }
 
 // Whether the active particles of [k0, k1) have a finite x and w (0 * a is 0 for a finite a, NaN otherwise).
@@ -118,29 +120,36 @@ ARKDEM_AVX2 void add_mass_dx(Aos& s, Pack4 m4, Pack4 dx0, Pack4 dx1, Pack4 dx2) 
   const Spread m = spread(m4);
   s.r0 += m.a * dx0; s.r1 += m.b * dx1; s.r2 += m.c * dx2;
 }
-ARKDEM_AVX2 double field_of(const Vec3& g, const Aos& s) {
-  const Vec3 mdx{(s.r0[0] + s.r0[3]) + (s.r1[2] + s.r2[1]), (s.r0[1] + s.r1[0]) + (s.r1[3] + s.r2[2]),
-                 (s.r0[2] + s.r1[1]) + (s.r2[0] + s.r2[3])};
-  return field_work(1.0, g, mdx);
+ARKDEM_AVX2 Vec3 mass_dx_of(const Aos& s) {
+  return {(s.r0[0] + s.r0[3]) + (s.r1[2] + s.r2[1]), (s.r0[1] + s.r1[0]) + (s.r1[3] + s.r2[2]),
+          (s.r0[2] + s.r1[1]) + (s.r2[0] + s.r2[3])};
 }
-// The largest squared displacement of four particles bounded without a transposition: each component's square
-// is at most their largest, q, so |e|^2 = (ex^2 + ey^2) + ez^2 <= 3 q, rounding included (rounding is monotonic).
-ARKDEM_AVX2 Pack4 largest_square(Pack4 q0, Pack4 q1, Pack4 q2) {
-  const Pack4 m = q0 < q1 ? q1 : q0;
-  return m < q2 ? q2 : m;
+ARKDEM_AVX2 double field_of(const Vec3& g, const Aos& s) { return field_work(1.0, g, mass_dx_of(s)); }
+// The measure's centre u in the registers' layout (x y z x | y z x y | z x y z).
+ARKDEM_AVX2 Aos centre_lanes(const Vec3& u) {
+  return {Pack4{u.x, u.y, u.z, u.x}, Pack4{u.y, u.z, u.x, u.y}, Pack4{u.z, u.x, u.y, u.z}};
 }
-// The exact largest |x - x_build|^2 over the active particles of [k0, k1) (k1 - k0 a multiple of 4; groups with an
-// inactive particle left out: the plain loop has their numbers), as kick4 forms it.
+ARKDEM_AVX2 Pack4 larger(Pack4 a, Pack4 b) { return a < b ? b : a; }  // (the first where b is NaN)
+// The displacement measure of four particles bounded without a transposition: each component's square is at most
+// their largest, q, so (d_x^2 + d_y^2) + d_z^2 <= 3 q, rounding included (rounding is monotonic).
+ARKDEM_AVX2 Pack4 largest_square(Pack4 q0, Pack4 q1, Pack4 q2) { return larger(larger(q0, q1), q2); }
+// The exact measure |e - u|^2 of four particles whose e are the three registers.
+ARKDEM_AVX2 Pack4 measure4(Pack4 e0, Pack4 e1, Pack4 e2, const Aos& u) {
+  const Pack4 d0 = e0 - u.r0, d1 = e1 - u.r1, d2 = e2 - u.r2;
+  const Soa r = transpose(d0 * d0, d1 * d1, d2 * d2);
+  return (r.x + r.y) + r.z;  // the loop's ((0 + d_x^2) + d_y^2) + d_z^2
+}
+// The exact measure over the active particles of [k0, k1) (k1 - k0 a multiple of 4; groups with an inactive particle
+// left out: the plain loop has their numbers), as kick4 forms it.
 ARKDEM_AVX2 Pack4 exact_d2(const KickArrays& a, std::size_t k0, std::size_t k1) {
+  const Aos u = centre_lanes(a.centre);
   Pack4 d2 = {};
   for (std::size_t i = k0; i + 4 <= k1; i += 4) {
     if (!(a.active[i] & a.active[i + 1] & a.active[i + 2] & a.active[i + 3])) continue;
     const std::size_t q = 3 * i;
     const Pack4 e0 = load4(a.x + q) - load4f(a.x_build + q), e1 = load4(a.x + q + 4) - load4f(a.x_build + q + 4),
                 e2 = load4(a.x + q + 8) - load4f(a.x_build + q + 8);
-    const Soa s = transpose(e0 * e0, e1 * e1, e2 * e2);
-    const Pack4 r2 = (s.x + s.y) + s.z;
-    d2 = d2 < r2 ? r2 : d2;
+    d2 = larger(d2, measure4(e0, e1, e2, u));
   }
   return d2;
 }
@@ -152,13 +161,15 @@ template <bool Rot, bool Drift, bool Work>
   const double* __restrict fd = a.fd; const double* __restrict td = a.td;
   const Pack4 cv = splat<Pack4>(c), dv = splat<Pack4>(drift);
   Pack4 work = {}, d2 = {};
-  Aos mdx{};  // sum of m dx, by register lane (field_sums)
+  Aos mdx{};  // sum of m dx, by register lane (mass_dx_of)
+  const Aos u = centre_lanes(a.centre);
   KickSums tail{};
   std::size_t i = k0;
   for (; i + 4 <= k1; i += 4) {
     if (!(a.active[i] & a.active[i + 1] & a.active[i + 2] & a.active[i + 3])) {  // rare: one at a time
       const KickSums s = kick_loop<Rot, Drift, Work>(a, c, drift, i, i + 4);
       tail.work += s.work; tail.max_d2 = std::max(tail.max_d2, s.max_d2); tail.field += s.field;
+      tail.mass_dx += s.mass_dx;
       continue;
     }
     const std::size_t q = 3 * i;
@@ -170,9 +181,7 @@ template <bool Rot, bool Drift, bool Work>
       const Pack4 x0 = load4(x + q) + dx0, x1 = load4(x + q + 4) + dx1, x2 = load4(x + q + 8) + dx2;
       store4(x + q, x0); store4(x + q + 4, x1); store4(x + q + 8, x2);
       const Pack4 e0 = x0 - load4f(a.x_build + q), e1 = x1 - load4f(a.x_build + q + 4), e2 = x2 - load4f(a.x_build + q + 8);
-      const Soa s = transpose(e0 * e0, e1 * e1, e2 * e2);
-      const Pack4 r2 = (s.x + s.y) + s.z;  // the loop's ((0 + ex^2) + ey^2) + ez^2, lane by lane
-      d2 = d2 < r2 ? r2 : d2;
+      d2 = larger(d2, measure4(e0, e1, e2, u));
       add_mass_dx(mdx, load4(a.mass + i), dx0, dx1, dx2);
     }
   }
@@ -181,6 +190,7 @@ template <bool Rot, bool Drift, bool Work>
   out.work = hsum(work) + tail.work + rest.work;
   out.max_d2 = std::max({d2[0], d2[1], d2[2], d2[3], tail.max_d2, rest.max_d2});
   out.field = field_of(a.field, mdx) + tail.field + rest.field;
+  out.mass_dx = mass_dx_of(mdx) + tail.mass_dx + rest.mass_dx;
   return out;
 }
 // kick4<Rot, false> over [k0, k1) with c1 and kick4<Rot, true> with c2 and the drift over each chunk, group of four
@@ -195,6 +205,7 @@ template <bool Rot, bool Work>
   const double* __restrict f = a.f; const double* __restrict t = a.t;
   const double* __restrict fd = a.fd; const double* __restrict td = a.td;
   const Pack4 cv1 = splat<Pack4>(c1), cv2 = splat<Pack4>(c2), dv = splat<Pack4>(drift);
+  const Aos u = centre_lanes(a.centre);
   Pack4 work1 = {};
   Pack4 bad = {};  // u - u of the new x and w: 0 while they are finite, NaN from the first that is not
   bool finite = true;  // the same for the particles through the plain loop
@@ -202,7 +213,7 @@ template <bool Rot, bool Work>
   std::size_t i = k0;
   for (std::size_t c0 = k0; c0 < k1; c0 += chunk) {
     const std::size_t c_end = std::min(k1, c0 + chunk);
-    Pack4 work2 = {}, sq = {};  // sq: the largest squared component of a displacement, lane by lane
+    Pack4 work2 = {}, sq = {};  // the largest squared component of e - u, lane by lane
     Aos mdx{};
     KickSums tail2{};
     for (i = c0; i + 4 <= c_end; i += 4) {
@@ -211,6 +222,7 @@ template <bool Rot, bool Work>
         tail1.work += s1.work;
         const KickSums s2 = kick_loop<Rot, true, Work>(a, c2, drift, i, i + 4);
         tail2.work += s2.work; tail2.max_d2 = std::max(tail2.max_d2, s2.max_d2); tail2.field += s2.field;
+        tail2.mass_dx += s2.mass_dx;
         finite = finite && finite_xw(a, i, i + 4);
         continue;
       }
@@ -232,17 +244,17 @@ template <bool Rot, bool Work>
       store4(x + q, x0); store4(x + q + 4, x1); store4(x + q + 8, x2);
       bad += (x0 - x0) + (x1 - x1) + (x2 - x2);
       const Pack4 e0 = x0 - load4f(a.x_build + q), e1 = x1 - load4f(a.x_build + q + 4), e2 = x2 - load4f(a.x_build + q + 8);
-      const Pack4 m = largest_square(e0 * e0, e1 * e1, e2 * e2);
-      sq = sq < m ? m : sq;
+      const Pack4 d0 = e0 - u.r0, d1 = e1 - u.r1, d2 = e2 - u.r2;
+      sq = larger(sq, largest_square(d0 * d0, d1 * d1, d2 * d2));
       add_mass_dx(mdx, load4(a.mass + i), dx0, dx1, dx2);
     }
     // (i < c_end only in the range's last chunk: its last particles, as each kick's own remainder loop)
     if (i < c_end) rest1 = kick_loop<Rot, false, Work>(a, c1, 0, i, c_end);
     const KickSums rest2 = kick_loop<Rot, true, Work>(a, c2, drift, i, c_end);
     finite = finite && finite_xw(a, i, c_end);
-    double* part = parts + 3 * ((c0 - k0) / chunk);
+    double* part = parts + kKickParts * ((c0 - k0) / chunk);
     part[0] = hsum(work2) + tail2.work + rest2.work;
-    // The groups' largest |e|^2: its bound where that cannot exceed d2_limit, otherwise (rarer: only as the
+    // The groups' measure: its bound where that cannot exceed d2_limit, otherwise (rarer: only as the
     // displacements near the skin's half) measured again over the chunk's groups, exactly.
     double groups = 3.0 * std::max({sq[0], sq[1], sq[2], sq[3]});
     if (!(groups <= d2_limit)) {
@@ -251,6 +263,8 @@ template <bool Rot, bool Work>
     }
     part[1] = std::max({groups, tail2.max_d2, rest2.max_d2});
     part[2] = field_of(a.field, mdx) + tail2.field + rest2.field;
+    const Vec3 moved = mass_dx_of(mdx) + tail2.mass_dx + rest2.mass_dx;
+    part[3] = moved.x; part[4] = moved.y; part[5] = moved.z;
   }
   KickSums out{hsum(work1) + tail1.work + rest1.work, 0, 0};
   out.finite = finite && bad[0] == 0 && bad[1] == 0 && bad[2] == 0 && bad[3] == 0;
@@ -278,8 +292,9 @@ KickSums kick_twice(const KickArrays& a, double c1, double c2, double drift, std
     const KickSums first = kick(a, c1, 0, k0, k1);
     for (std::size_t c0 = k0; c0 < k1; c0 += chunk) {
       const KickSums s = kick(a, c2, drift, c0, std::min(k1, c0 + chunk));
-      double* part = parts + 3 * ((c0 - k0) / chunk);
+      double* part = parts + kKickParts * ((c0 - k0) / chunk);
       part[0] = s.work; part[1] = s.max_d2; part[2] = s.field;
+      part[3] = s.mass_dx.x; part[4] = s.mass_dx.y; part[5] = s.mass_dx.z;
     }
     KickSums out = first;
     out.finite = finite_xw(a, k0, k1);

@@ -26,7 +26,7 @@ KickArrays kick_arrays(DemSystem& sys) {
   return {d(s.x), d(s.v), rot ? d(s.w) : nullptr, cd(f.force), rot ? cd(f.torque) : nullptr,
           energy ? cd(f.damping_force) : nullptr, rot && energy ? cd(f.damping_torque) : nullptr, p.inv_mass.data(), p.inv_inertia.data(), p.mass.data(),
           reinterpret_cast<const float*>(sys.positions_at_build().data()), s.active.data(),
-          sys.scene().simulator.external_acceleration};
+          sys.scene().simulator.external_acceleration, sys.drift_centre()};
 }
 KickArrays kick_arrays(DemSystem& sys, std::size_t k0, const DemSystem::BlockForces& f) {
   const KickArrays a = kick_arrays(sys);
@@ -34,24 +34,26 @@ KickArrays kick_arrays(DemSystem& sys, std::size_t k0, const DemSystem::BlockFor
   auto cd = [](const Vec3* p) { return p ? &p->x : nullptr; };
   return {a.x + q, a.v + q, a.w ? a.w + q : nullptr, cd(f.force), cd(f.torque), a.fd ? cd(f.damping_force) : nullptr,
           a.fd ? cd(f.damping_torque) : nullptr, a.inv_mass + k0, a.inv_inertia ? a.inv_inertia + k0 : nullptr, a.mass + k0,
-          a.x_build + q, a.active + k0, a.field};
+          a.x_build + q, a.active + k0, a.field, a.centre};
 }
 
 // v += c F/m and w += c M/I for the active particles of [k0, k1), then with a drift x += drift v (integrators/kick.hpp).
 // Returns the work of the dissipative forces over the kick without the factor c / 2 (booked as dissipated energy,
-// so that the energy balance of a run closes up to the integrator's own error); with a drift, `max_d2` gets the
-// largest squared displacement since the last neighbour build and `field` the work of the external field.
-double kick_range(DemSystem& sys, double c, double drift, std::size_t k0, std::size_t k1, double* max_d2 = nullptr,
-                  double* field = nullptr) {
+// so that the energy balance of a run closes up to the integrator's own error); with a drift, `part` (kKickParts
+// numbers) gets that work, the displacements' measure since the last neighbour build (KickSums::max_d2), the work
+// of the external field and the sum of m dx.
+double kick_range(DemSystem& sys, double c, double drift, std::size_t k0, std::size_t k1, double* part = nullptr) {
   const KickSums r = kick(kick_arrays(sys), c, drift, k0, k1);
-  if (max_d2) *max_d2 = r.max_d2;
-  if (field) *field = r.field;
+  if (part) {
+    part[0] = r.work; part[1] = r.max_d2; part[2] = r.field;
+    part[3] = r.mass_dx.x; part[4] = r.mass_dx.y; part[5] = r.mass_dx.z;
+  }
   return r.work;
 }
 
 // The opening half kick and the drift in fixed chunks of kSumChunk particles, each chunk's sums (the dissipative
-// forces' work, the largest squared displacement since the last neighbour build, the field's work) into
-// part[3k .. 3k + 2]: their total is then independent of the thread count and of who kicked the chunk.
+// forces' work, the displacements' measure since the last neighbour build, the field's work, the sum of m dx) into
+// part[kKickParts k ..]: their total is then independent of the thread count and of who kicked the chunk.
 void opening_parts(DemSystem& sys, double c, double drift, double* part) {
   const std::size_t n = sys.state().size();
   const std::size_t nc = (n + kSumChunk - 1) / kSumChunk;
@@ -70,31 +72,35 @@ void opening_parts(DemSystem& sys, double c, double drift, double* part) {
     const std::size_t c0 = same ? std::min(nc, blocks[t] * per_block) : nc * t / nt;
     const std::size_t c1 = same ? std::min(nc, blocks[t + 1] * per_block) : nc * (t + 1) / nt;
     for (std::size_t k = c0; k < c1; ++k)
-      part[3 * k] = kick_range(sys, c, drift, k * kSumChunk, std::min(n, (k + 1) * kSumChunk), &part[3 * k + 1],
-                               &part[3 * k + 2]);
+      kick_range(sys, c, drift, k * kSumChunk, std::min(n, (k + 1) * kSumChunk), &part[kKickParts * k]);
   }
 }
 
 // Books the chunks' sums in chunk order: the dissipated energy and, with a drift, the work of the field and of the
-// applied forces over it (at the half-step velocities); returns the largest squared displacement.
-double book_opening(DemSystem& sys, double c, double drift, const double* part) {
+// applied forces over it (at the half-step velocities); returns the displacements' measure for the rebuild test and
+// in `moved` the drift's sum of m dx (both for DemSystem::update_neighbors_with).
+struct Opening { double max_d2; Vec3 moved; };
+Opening book_opening(DemSystem& sys, double c, double drift, const double* part) {
   const std::size_t nc = (sys.state().size() + kSumChunk - 1) / kSumChunk;
   double total = 0, max_d2 = 0, field = 0;
+  Vec3 moved{};
   for (std::size_t k = 0; k < nc; ++k) {
-    total += part[3 * k];
-    max_d2 = std::max(max_d2, part[3 * k + 1]);
-    field += part[3 * k + 2];
+    const double* p = part + kKickParts * k;
+    total += p[0];
+    max_d2 = std::max(max_d2, p[1]);
+    field += p[2];
+    moved += Vec3{p[3], p[4], p[5]};
   }
   sys.dissipated() -= 0.5 * c * total;
   if (drift != 0) sys.external_work() += field + sys.applied_force_work(drift, sys.state().v.data());
-  return max_d2;
+  return {max_d2, moved};
 }
 
-// A half kick (and a drift), booked; returns the largest squared displacement since the last neighbour build.
-double drift_kick(DemSystem& sys, double c, double drift) {
+// A half kick (and a drift), booked; returns what the rebuild test needs (book_opening).
+Opening drift_kick(DemSystem& sys, double c, double drift) {
   const std::size_t nc = (sys.state().size() + kSumChunk - 1) / kSumChunk;
   thread_local std::vector<double> buf;  // the calling thread's; the loop uses a plain pointer
-  buf.assign(3 * nc, 0.0);
+  buf.assign(kKickParts * nc, 0.0);
   opening_parts(sys, c, drift, buf.data());
   return book_opening(sys, c, drift, buf.data());
 }
@@ -102,11 +108,11 @@ double drift_kick(DemSystem& sys, double c, double drift) {
 // Positions changed: domain, neighbour lists, then forces with the history advanced over dt; slip losses booked.
 // With `closing_kick` > 0 (velocity Verlet without bonds) the closing half kick runs inside the force sweep, block by
 // block; with `opening` also the next step's opening kick and drift over next_dt, each chunk's sums into
-// opening[3k ..] as opening_parts() forms them (the blocks are whole chunks).
-void new_forces(DemSystem& sys, double dt, double max_d2, double closing_kick, double next_dt = 0,
+// opening[kKickParts k ..] as opening_parts() forms them (the blocks are whole chunks).
+void new_forces(DemSystem& sys, double dt, const Opening& opened, double closing_kick, double next_dt = 0,
                 double* opening = nullptr) {
   sys.apply_domain();
-  sys.update_neighbors_with(max_d2);
+  sys.update_neighbors_with(opened.max_d2, opened.moved);
   if (closing_kick > 0) {
     // The passes kick the block as the sweep hands it over (its own indices from 0). With the next step begun, the
     // damping forces are read by this pass only (the next step's opening kick is in it; settle() reads the forces
@@ -121,7 +127,7 @@ void new_forces(DemSystem& sys, double dt, double max_d2, double closing_kick, d
       // both kicks in one pass: the numbers of the closing kick followed by each chunk's opening kick and drift; it
       // vouches for the finiteness of the new x and w (the sweep's check is then skipped)
       const KickSums r = kick_twice(a, closing_kick, 0.5 * next_dt, next_dt, 0, k1 - k0, kSumChunk,
-                                    opening + 3 * (k0 / kSumChunk), d2_limit);
+                                    opening + kKickParts * (k0 / kSumChunk), d2_limit);
       return DemSystem::BlockPassResult{r.work, true, r.finite};
     };
     const double work = sys.compute_forces(dt, pass, opening == nullptr);
@@ -141,23 +147,23 @@ void new_forces(DemSystem& sys, double dt, double max_d2, double closing_kick, d
 void VelocityVerlet::step(DemSystem& sys, double dt) {
   const double next = promised_;
   promised_ = 0;
-  double max_d2;
+  Opening opened;
   if (begun_ > 0) {  // the opening kick and drift ran in the last step's sweep
     if (dt != begun_) throw std::logic_error("velocity Verlet: the step begun by the last one was of another size");
     begun_ = 0;
-    max_d2 = book_opening(sys, 0.5 * dt, dt, opening_.data());
+    opened = book_opening(sys, 0.5 * dt, dt, opening_.data());
   } else {
-    max_d2 = drift_kick(sys, 0.5 * dt, dt);
+    opened = drift_kick(sys, 0.5 * dt, dt);
   }
   ++evaluations_;
   if (!sys.has_bonds()) {  // the closing kick fused into the sweep, and the next opening kick where promised
     const bool begin = next > 0 && sys.block_size() % kSumChunk == 0;
-    if (begin) opening_.assign(3 * ((sys.state().size() + kSumChunk - 1) / kSumChunk), 0.0);
-    new_forces(sys, dt, max_d2, 0.5 * dt, begin ? next : 0.0, begin ? opening_.data() : nullptr);
+    if (begin) opening_.assign(kKickParts * ((sys.state().size() + kSumChunk - 1) / kSumChunk), 0.0);
+    new_forces(sys, dt, opened, 0.5 * dt, begin ? next : 0.0, begin ? opening_.data() : nullptr);
     if (begin) begun_ = next;
     return;
   }
-  new_forces(sys, dt, max_d2, 0.0);
+  new_forces(sys, dt, opened, 0.0);
   drift_kick(sys, 0.5 * dt, 0.0);
 }
 
@@ -187,9 +193,9 @@ void Leapfrog::restore_state(DemSystem&, const std::vector<double>& s) {
 }
 
 void Leapfrog::step(DemSystem& sys, double dt) {
-  const double max_d2 = drift_kick(sys, started_ ? dt : 0.5 * dt, dt);
+  const Opening opened = drift_kick(sys, started_ ? dt : 0.5 * dt, dt);
   started_ = true;
-  new_forces(sys, dt, max_d2, 0.0);
+  new_forces(sys, dt, opened, 0.0);
   ++evaluations_;
 }
 

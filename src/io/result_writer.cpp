@@ -671,6 +671,12 @@ StoredRun read_stored_run(const std::string& path) {
       y.shift = read_vec<Vec3>(c, "shift", D, path);
       y.x_at_build = read_vec<Vec3f>(c, "x_at_build", H5T_NATIVE_FLOAT, path);
       y.build_slack = read_scalar_attr<double>(c, "build_slack", D, path);
+      // (files before the nineteenth session have none: a centre of 0, which is as safe and rebuilds more often)
+      if (exists(c, "drift_sum")) {
+        const std::vector<Vec3> d = read_vec<Vec3>(c, "drift_sum", D, path);
+        if (d.size() != 1) throw std::runtime_error(path + ": /checkpoint/drift_sum must hold one 3-vector");
+        y.drift_sum = d[0];
+      }
       y.pairs.first = read_vec<std::uint32_t>(c, "pairs_first", H5T_NATIVE_UINT32, path);
       y.pairs.second = read_vec<std::uint32_t>(c, "pairs_second", H5T_NATIVE_UINT32, path);
       y.wall_pairs.first = read_vec<std::uint32_t>(c, "wall_pairs_particle", H5T_NATIVE_UINT32, path);

@@ -42,8 +42,10 @@ struct Particles {
   KickArrays arrays(bool rot) {
     return {x.data(), v.data(), rot ? w.data() : nullptr, f.data(), rot ? t.data() : nullptr, fd.data(),
             rot ? td.data() : nullptr, inv_mass.data(), inv_inertia.data(), mass.data(), x_build.data(),
-            active.data(), Vec3{0.3, -0.2, -9.81}};
+            active.data(), Vec3{0.3, -0.2, -9.81}, centre};
   }
+  // the displacement measure's centre (KickArrays::centre), of the size of the displacements (1e-4)
+  Vec3 centre{4e-5, -3e-5, 2e-5};
 };
 
 bool same_bits(const std::vector<double>& a, const std::vector<double>& b) {
@@ -69,6 +71,8 @@ TEST(Kick, FourAtATimeIsThePlainLoop) {
           EXPECT_NEAR(s.work, r.work, 1e-13 * (std::fabs(r.work) + 1e-12)) << tag;
           EXPECT_EQ(s.max_d2, r.max_d2) << tag;
           EXPECT_NEAR(s.field, r.field, 1e-13 * (std::fabs(r.field) + 1e-15)) << tag;
+          for (int k = 0; k < 3; ++k)
+            EXPECT_NEAR(s.mass_dx[k], r.mass_dx[k], 1e-13 * (std::fabs(r.mass_dx[k]) + 1e-18)) << tag;
           if (drift) EXPECT_GT(r.max_d2, 0) << tag;
           EXPECT_NE(r.work, 0) << tag;
         }
@@ -85,10 +89,10 @@ TEST(Kick, TwoKicksInOnePassAreTheSeparateCalls) {
       for (std::size_t k1 : {n, n - 2, std::size_t{64}}) {
         Particles a(n, 9), b(n, 9);
         const KickSums first = kick(a.arrays(rot), c1, 0, k0, k1);
-        std::vector<double> parts_a, parts_b(3 * ((k1 - k0 + chunk - 1) / chunk), -1.0);
+        std::vector<double> parts_a, parts_b(kKickParts * ((k1 - k0 + chunk - 1) / chunk), -1.0);
         for (std::size_t c0 = k0; c0 < k1; c0 += chunk) {
           const KickSums s = kick(a.arrays(rot), c2, drift, c0, std::min(k1, c0 + chunk));
-          parts_a.insert(parts_a.end(), {s.work, s.max_d2, s.field});
+          parts_a.insert(parts_a.end(), {s.work, s.max_d2, s.field, s.mass_dx.x, s.mass_dx.y, s.mass_dx.z});
         }
         const KickSums both = kick_twice(b.arrays(rot), c1, c2, drift, k0, k1, chunk, parts_b.data());
         const std::string tag = std::string(rot ? "rot" : "no rot") + " [" + std::to_string(k0) + ", " +
@@ -113,25 +117,26 @@ TEST(Kick, TwoKicksInOnePassBoundOnlyBelowTheLimit) {
   const std::size_t nc = (n + chunk - 1) / chunk;
   for (bool rot : {false, true}) {
     Particles a(n, 9);
-    std::vector<double> exact(3 * nc);
+    std::vector<double> exact(kKickParts * nc);
     kick_twice(a.arrays(rot), c1, c2, drift, 0, n, chunk, exact.data(), -1.0);
     std::vector<double> d2;
-    for (std::size_t k = 0; k < nc; ++k) d2.push_back(exact[3 * k + 1]);
+    for (std::size_t k = 0; k < nc; ++k) d2.push_back(exact[kKickParts * k + 1]);
     std::sort(d2.begin(), d2.end());
     ASSERT_LT(d2.front(), d2.back());
     int bounded = 0, measured = 0;
     for (double limit : {0.5 * d2.front(), d2[nc / 2], 2.0 * d2.back()}) {
       Particles b(n, 9);
-      std::vector<double> parts(3 * nc);
+      std::vector<double> parts(kKickParts * nc);
       kick_twice(b.arrays(rot), c1, c2, drift, 0, n, chunk, parts.data(), limit);
       Particles c(n, 9);
-      std::vector<double> plain(3 * nc);
+      std::vector<double> plain(kKickParts * nc);
       kick_twice(c.arrays(rot), c1, c2, drift, 0, n, chunk, plain.data(), -1.0);
       EXPECT_TRUE(same_bits(b.x, c.x) && same_bits(b.v, c.v) && same_bits(b.w, c.w));
       for (std::size_t k = 0; k < nc; ++k) {
-        const double e = exact[3 * k + 1], got = parts[3 * k + 1];
-        EXPECT_EQ(std::memcmp(&parts[3 * k], &plain[3 * k], sizeof(double)), 0);      // work
-        EXPECT_EQ(std::memcmp(&parts[3 * k + 2], &plain[3 * k + 2], sizeof(double)), 0);  // field
+        const double* p = &parts[kKickParts * k];
+        const double e = exact[kKickParts * k + 1], got = p[1];
+        EXPECT_EQ(std::memcmp(p, &plain[kKickParts * k], sizeof(double)), 0);  // work
+        EXPECT_EQ(std::memcmp(p + 2, &plain[kKickParts * k + 2], 4 * sizeof(double)), 0);  // field, mass_dx
         if (e > limit) {
           EXPECT_EQ(got, e) << "chunk " << k << ", limit " << limit;
         } else {
@@ -157,7 +162,7 @@ TEST(Kick, TwoKicksInOnePassFindNonFiniteValues) {
   auto finite_after = [&](bool rot, auto&& spoil) {
     Particles a(n, 9);
     spoil(a);
-    std::vector<double> parts(3 * ((n + chunk - 1) / chunk));
+    std::vector<double> parts(kKickParts * ((n + chunk - 1) / chunk));
     return kick_twice(a.arrays(rot), c1, c2, drift, 0, n, chunk, parts.data()).finite;
   };
   for (bool rot : {false, true}) {
@@ -193,18 +198,21 @@ TEST(Kick, PlainLoopDoesWhatItSays) {
     EXPECT_DOUBLE_EQ(a.x[6 + k], before.x[6 + k] + drift * v_new);
     EXPECT_EQ(a.v[3 + k], before.v[3 + k]);  // outside the range: untouched
   }
-  double work = 0, d2 = 0;
+  double work = 0, rel = 0;
   const double g[3] = {0.3, -0.2, -9.81};
   double field = 0;
+  Vec3 moved{};
   for (int k = 0; k < 3; ++k) {
     work += before.fd[6 + k] * (before.v[6 + k] + a.v[6 + k]) + before.td[6 + k] * (before.w[6 + k] + a.w[6 + k]);
     const double e = a.x[6 + k] - static_cast<double>(before.x_build[6 + k]);
-    d2 += e * e;
+    rel += (e - a.centre[k]) * (e - a.centre[k]);
     field += before.mass[2] * g[k] * (a.x[6 + k] - before.x[6 + k]);
+    moved[k] = before.mass[2] * (a.x[6 + k] - before.x[6 + k]);
   }
   EXPECT_NEAR(r.work, work, 1e-12 * std::fabs(work));
-  EXPECT_NEAR(r.max_d2, d2, 1e-12 * d2);
+  EXPECT_NEAR(r.max_d2, rel, 1e-12 * rel);  // the measure |e - u|^2 (KickSums::max_d2)
   EXPECT_NEAR(r.field, field, 1e-9 * std::fabs(field));
+  for (int k = 0; k < 3; ++k) EXPECT_NEAR(r.mass_dx[k], moved[k], 1e-9 * std::fabs(moved[k]));
 }
 
 }  // namespace

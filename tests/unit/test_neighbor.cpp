@@ -204,3 +204,67 @@ TEST(Neighbor, VerletListMissesNoContactBetweenRebuilds) {
     EXPECT_GT(sim.system().rebuilds(), 5u);
   }
 }
+
+// The rebuild test measures the displacements from the particles' common drift (DemSystem::drift_centre), so a gas
+// that moves as a whole needs no more rebuilds than the same gas at rest, and still misses no contact: the gas of
+// the test above, drifting at 4 m/s (its own speeds are up to 1.7 m/s), against the same gas without the drift; and
+// drifting at 2.5 m/s (+-0.05) onto walls, where the walls' bound (max|e| <= max|e - u| + |u|) must keep every wall
+// contact. Contacts
+// after every step against brute force: pairs by their distance, walls by the centre's distance to the plane.
+TEST(Neighbor, DriftingGasMissesNoContactAndRebuildsAsAtRest) {
+  using namespace arkdem::test;
+  auto gas = [](double drift, bool walls, double spread) {
+    std::mt19937_64 rng(11);
+    std::uniform_real_distribution<double> u(0, 1);
+    json particles = json::array();
+    for (int k = 0; k < 343; ++k) {
+      const double r = 4e-4 * std::pow(3.0, u(rng));
+      const double gx = 3e-3 * (k % 7), gy = 3e-3 * (k / 7 % 7), gz = 3e-3 * (k / 49);
+      particles.push_back(particle(gx + 2e-4 * u(rng), gy + 2e-4 * u(rng), gz + 2e-4 * u(rng),
+                                   drift + spread * (2 * u(rng) - 1), spread * (2 * u(rng) - 1),
+                                   spread * (2 * u(rng) - 1), r, "m"));
+    }
+    json j{{"materials", {material("m", 2500, 1e8, 0.3)}},
+           {"interactions", {hertz("m", "m", 0.9), hertz("m", "rigid", 0.9)}},
+           {"particles", particles}, {"simulator", simulator(2e-6, 1e-3, 4e-3)}};
+    // walls across the drift, 5 mm beyond the gas, and one along it below the gas
+    if (walls)
+      j["walls"] = {{{"type", "plane"}, {"point", {0.025, 0, 0}}, {"normal", {-1, 0, 0}}}, floor_wall(-2e-3)};
+    return j;
+  };
+  std::size_t rebuilds[2] = {0, 0};
+  for (int c = 0; c < 3; ++c) {
+    // onto the walls slower (the impacts' overlaps stay small) and nearly as a whole, so that the pairs' bound seldom
+    // rebuilds and the walls' must
+    const bool walls = c == 2;
+    const double drift = c == 0 ? 0.0 : walls ? 2.5 : 4.0;
+    Simulator sim(make_scene(gas(drift, walls, walls ? 0.05 : 1.0)));
+    std::size_t steps = 0, wall_steps = 0;
+    while (!sim.finished()) {
+      const auto bad = sim.step();
+      ASSERT_FALSE(bad) << bad->message();
+      const State& s = sim.system().state();
+      const auto& rad = sim.system().props().radius;
+      std::size_t pairs = 0, on_walls = 0;
+      for (std::size_t a = 0; a < s.size(); ++a) {
+        for (std::size_t b = a + 1; b < s.size(); ++b)
+          pairs += norm2(s.x[a] - s.x[b]) < (rad[a] + rad[b]) * (rad[a] + rad[b]);
+        for (const PlaneWall& w : sim.system().scene().walls) on_walls += dot(s.x[a] - w.point, w.normal) < rad[a];
+      }
+      const ForceOutput& f = sim.system().forces();
+      ASSERT_EQ(f.touching_pairs, pairs) << "case " << c << ", step " << steps;
+      ASSERT_EQ(f.touching - f.touching_pairs, on_walls) << "case " << c << ", step " << steps;
+      wall_steps += on_walls > 0;
+      ++steps;
+    }
+    if (c < 2) rebuilds[c] = sim.system().rebuilds();
+    if (walls) {
+      EXPECT_GT(wall_steps, steps / 4) << "the gas must reach the wall";
+      EXPECT_GT(sim.system().rebuilds(), rebuilds[0]) << "the walls' bound must rebuild as the gas drifts";
+    }
+  }
+  // the same relative motion (up to rounding): the same rebuilds, within a few where a test falls near its limit
+  EXPECT_GT(rebuilds[0], 5u);
+  EXPECT_LE(rebuilds[1], rebuilds[0] + 3) << "drifting " << rebuilds[1] << ", at rest " << rebuilds[0];
+  EXPECT_GE(rebuilds[1] + 3, rebuilds[0]);
+}

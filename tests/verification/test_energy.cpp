@@ -291,7 +291,12 @@ TEST_P(Periodic, ElasticLatticeConservesMomentumAndEnergy) {
     EXPECT_TRUE(sm.system().state().active[i]);
     EXPECT_GT(sm.system().unwrapped(i).x - x_start[i].x, 1.5 * L);
   }
-  EXPECT_GT(sm.system().rebuilds(), 10u);
+  // RK4 rebuilds as the lattice crosses the box (its positions wrapped at each build). Velocity Verlet measures the
+  // displacements from their common drift (DemSystem::drift_centre): a lattice that crosses the box as a whole, its
+  // particles vibrating in place, needs no rebuild after the first build (the minimum image carries the contacts
+  // across the boundary meanwhile).
+  if (GetParam() == "verlet") EXPECT_LE(sm.system().rebuilds(), 2u);
+  else EXPECT_GT(sm.system().rebuilds(), 10u);
 }
 
 INSTANTIATE_TEST_SUITE_P(Integrators, Periodic, ::testing::Values("verlet", "arkode:RK4"),
@@ -303,7 +308,8 @@ TEST_P(RollingSphere, RollsDownAnInclineAtFiveSevenths) {
   // A solid sphere on an incline (gravity tilted by 20 deg) with mu = 0.5 > (2/7) tan 20 deg rolls without slipping:
   // a = (5/7) g sin(theta) (rigid-body mechanics, I = 2/5 m R^2); frictionless sliding would give g sin(theta).
   // The sphere travels ~3 mm, many times the 0.5 mm skin: the wall contact and its history are carried through ~18
-  // neighbour rebuilds (and, for RK4, resizes of y). Measured a = 2.3961 against 2.3966 with both integrators;
+  // neighbour rebuilds with RK4 (and resizes of y), 9 with velocity Verlet (its test measures a lone particle from its
+  // own drift, so only the walls' bound rebuilds: every skin travelled instead of every half skin). Measured a = 2.3961 against 2.3966 with both integrators;
   // tolerance 1 %. (This checks the rolling physics, not history transfer itself: a reset spring reloads within a
   // few steps here, so the transfer is tested directly in Neighbor.WallCandidatesAndHistoryTransfer.)
   const double theta = 20.0 * M_PI / 180, g = 9.81, r = 1e-3;
@@ -339,7 +345,7 @@ TEST_P(RollingSphere, RollsDownAnInclineAtFiveSevenths) {
   std::printf("%s: fitted a = %.5f m/s^2, rolling closed form %.5f, %zu rebuilds\n", GetParam().c_str(), a_fit, a_roll,
               s.system().rebuilds());
   EXPECT_NEAR(a_fit, a_roll, 0.01 * a_roll);
-  EXPECT_GT(s.system().rebuilds(), 10u);
+  EXPECT_GT(s.system().rebuilds(), GetParam() == "verlet" ? 5u : 10u);
   EXPECT_GT(s.system().state().w[0].y, 0.0);  // rolling in the +x direction spins about +y
 }
 
