@@ -178,7 +178,8 @@ class DemSystem {
   std::size_t reorders() const { return reorders_; }     // re-orderings that moved particles so far
   const std::vector<BondEnds>& bond_ends() const { return bond_ends_; }
 
-  // Rebuilds the candidate lists if any particle may have moved more than skin/2 since the last build. Positions
+  // Rebuilds the candidate lists if a pair may have closed by the skin, or a particle reached a wall, since the last
+  // build (displacement2_limit(): with drift_centre() 0, if any particle may have moved more than skin/2). Positions
   // are wrapped into the periodic box at a rebuild (between rebuilds they move continuously).
   void update_neighbors(bool force_rebuild = false);
   // The same decision from the displacements' measure that the caller computed with drift_centre() (velocity
