@@ -193,11 +193,12 @@ class DemSystem {
   // nothing while 2 sqrt(measure) and sqrt(measure) + |u| stay within skin - slack: measure <= the smaller of
   // room^2 / 4 and (room - |u|)^2. With u = 0 the plain test, 2 max|e| <= room. A centre that follows the particles'
   // common drift (a falling packing) lets them move together without rebuilds.
-  // Without walls only the pairs' bound applies.
+  // Without walls and periodic axes only the pairs' bound applies. A periodic box takes the walls' bound too: the
+  // positions are wrapped at builds only, and so stay within a skin of the box.
   double displacement2_limit() const {
     const double room = skin_ - build_slack_;
     if (!(room > 0)) return -1.0;
-    if (scene_.walls.empty()) return 0.25 * (room * room);
+    if (scene_.walls.empty() && !box_.any()) return 0.25 * (room * room);
     const double wall = room - norm(drift_centre());
     return wall > 0 ? std::min(0.25 * (room * room), wall * wall) : -1.0;
   }

@@ -291,12 +291,9 @@ TEST_P(Periodic, ElasticLatticeConservesMomentumAndEnergy) {
     EXPECT_TRUE(sm.system().state().active[i]);
     EXPECT_GT(sm.system().unwrapped(i).x - x_start[i].x, 1.5 * L);
   }
-  // RK4 rebuilds as the lattice crosses the box (its positions wrapped at each build). Velocity Verlet measures the
-  // displacements from their common drift (DemSystem::drift_centre): a lattice that crosses the box as a whole, its
-  // particles vibrating in place, needs no rebuild after the first build (the minimum image carries the contacts
-  // across the boundary meanwhile).
-  if (GetParam() == "verlet") EXPECT_LE(sm.system().rebuilds(), 2u);
-  else EXPECT_GT(sm.system().rebuilds(), 10u);
+  // Rebuilds as the lattice crosses the box, its positions wrapped at each build (with velocity Verlet too, whose
+  // test measures the pairs from the common drift: a periodic box keeps the positions within a skin of it).
+  EXPECT_GT(sm.system().rebuilds(), 10u);
 }
 
 INSTANTIATE_TEST_SUITE_P(Integrators, Periodic, ::testing::Values("verlet", "arkode:RK4"),
