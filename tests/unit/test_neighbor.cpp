@@ -24,6 +24,22 @@ void random_set(std::size_t n, double rmin, double rmax, double box, unsigned se
     active[i] = u(rng) < 0.95;
   }
 }
+// A jittered 7^3 grid of 3 mm (from x0 along x), radii 0.4-1.2 mm: no overlap at the start; velocities (drift, 0, 0)
+// plus up to `spread` m/s on each axis. The Verlet-list tests' polydisperse gas.
+nlohmann::json gas_particles(double x0, double drift, double spread) {
+  using namespace arkdem::test;
+  std::mt19937_64 rng(11);
+  std::uniform_real_distribution<double> u(0, 1);
+  json particles = json::array();
+  for (int k = 0; k < 343; ++k) {
+    const double r = 4e-4 * std::pow(3.0, u(rng));
+    const double gx = 3e-3 * (k % 7), gy = 3e-3 * (k / 7 % 7), gz = 3e-3 * (k / 49);
+    particles.push_back(particle(x0 + gx + 2e-4 * u(rng), gy + 2e-4 * u(rng), gz + 2e-4 * u(rng),
+                                 drift + spread * (2 * u(rng) - 1), spread * (2 * u(rng) - 1),
+                                 spread * (2 * u(rng) - 1), r, "m"));
+  }
+  return particles;
+}
 }  // namespace
 
 TEST(Neighbor, CellGridEqualsBruteForcePolydisperse) {
@@ -174,17 +190,8 @@ TEST(Neighbor, ParallelBuildIndependentOfThreads) {
 TEST(Neighbor, VerletListMissesNoContactBetweenRebuilds) {
   using namespace arkdem::test;
   for (const double offset : {0.0, 100.0}) {
-    std::mt19937_64 rng(11);
-    std::uniform_real_distribution<double> u(0, 1);
-    json particles = json::array();
-    for (int k = 0; k < 343; ++k) {  // a jittered 7^3 grid of 3 mm, radii 0.4-1.2 mm: no overlap at the start
-      const double r = 4e-4 * std::pow(3.0, u(rng));
-      const double gx = 3e-3 * (k % 7), gy = 3e-3 * (k / 7 % 7), gz = 3e-3 * (k / 49);
-      particles.push_back(particle(offset + gx + 2e-4 * u(rng), gy + 2e-4 * u(rng), gz + 2e-4 * u(rng),
-                                   2 * u(rng) - 1, 2 * u(rng) - 1, 2 * u(rng) - 1, r, "m"));
-    }
     json j{{"materials", {material("m", 2500, 1e8, 0.3)}}, {"interactions", {hertz("m", "m", 0.9)}},
-           {"particles", particles}, {"simulator", simulator(2e-6, 1e-3, 4e-3)}};
+           {"particles", gas_particles(offset, 0.0, 1.0)}, {"simulator", simulator(2e-6, 1e-3, 4e-3)}};
     Simulator sim(make_scene(j));
     std::size_t steps = 0, touching_steps = 0;
     while (!sim.finished()) {
@@ -214,19 +221,9 @@ TEST(Neighbor, VerletListMissesNoContactBetweenRebuilds) {
 TEST(Neighbor, DriftingGasMissesNoContactAndRebuildsAsAtRest) {
   using namespace arkdem::test;
   auto gas = [](double drift, bool walls, double spread) {
-    std::mt19937_64 rng(11);
-    std::uniform_real_distribution<double> u(0, 1);
-    json particles = json::array();
-    for (int k = 0; k < 343; ++k) {
-      const double r = 4e-4 * std::pow(3.0, u(rng));
-      const double gx = 3e-3 * (k % 7), gy = 3e-3 * (k / 7 % 7), gz = 3e-3 * (k / 49);
-      particles.push_back(particle(gx + 2e-4 * u(rng), gy + 2e-4 * u(rng), gz + 2e-4 * u(rng),
-                                   drift + spread * (2 * u(rng) - 1), spread * (2 * u(rng) - 1),
-                                   spread * (2 * u(rng) - 1), r, "m"));
-    }
     json j{{"materials", {material("m", 2500, 1e8, 0.3)}},
            {"interactions", {hertz("m", "m", 0.9), hertz("m", "rigid", 0.9)}},
-           {"particles", particles}, {"simulator", simulator(2e-6, 1e-3, 4e-3)}};
+           {"particles", gas_particles(0.0, drift, spread)}, {"simulator", simulator(2e-6, 1e-3, 4e-3)}};
     // walls across the drift, 5 mm beyond the gas, and one along it below the gas
     if (walls)
       j["walls"] = {{{"type", "plane"}, {"point", {0.025, 0, 0}}, {"normal", {-1, 0, 0}}}, floor_wall(-2e-3)};
