@@ -183,85 +183,73 @@ TEST(Neighbor, ParallelBuildIndependentOfThreads) {
 }
 
 
+// Runs a scene step by step and checks after every step that the force sweep found every contact: pairs against
+// the brute-force count of overlapping pairs, walls against the particles whose centre is closer to a plane than
+// the radius. Returns the steps with a pair contact and with a wall contact, and the rebuilds.
+struct ContactRun { std::size_t steps = 0, pair_steps = 0, wall_steps = 0, rebuilds = 0; };
+ContactRun run_checking_contacts(const nlohmann::json& scene, const std::string& tag) {
+  using namespace arkdem::test;
+  Simulator sim(make_scene(scene));
+  ContactRun r;
+  while (!sim.finished()) {
+    const auto bad = sim.step();
+    EXPECT_FALSE(bad) << tag << ": " << bad->message();
+    if (bad) break;
+    const State& s = sim.system().state();
+    const auto& rad = sim.system().props().radius;
+    std::size_t pairs = 0, on_walls = 0;
+    for (std::size_t a = 0; a < s.size(); ++a) {
+      for (std::size_t b = a + 1; b < s.size(); ++b)
+        pairs += norm2(s.x[a] - s.x[b]) < (rad[a] + rad[b]) * (rad[a] + rad[b]);
+      for (const PlaneWall& w : sim.system().scene().walls) on_walls += dot(s.x[a] - w.point, w.normal) < rad[a];
+    }
+    const ForceOutput& f = sim.system().forces();
+    EXPECT_EQ(f.touching_pairs, pairs) << tag << ", step " << r.steps;
+    EXPECT_EQ(f.touching - f.touching_pairs, on_walls) << tag << ", step " << r.steps;
+    if (f.touching_pairs != pairs || f.touching - f.touching_pairs != on_walls) break;
+    r.pair_steps += pairs > 0;
+    r.wall_steps += on_walls > 0;
+    ++r.steps;
+  }
+  r.rebuilds = sim.system().rebuilds();
+  return r;
+}
+// The gas of the tests below: `walls` adds a plane across its drift 5 mm beyond it and one below it.
+nlohmann::json gas_scene(double x0, double drift, double spread, bool walls) {
+  using namespace arkdem::test;
+  json j{{"materials", {material("m", 2500, 1e8, 0.3)}},
+         {"interactions", {hertz("m", "m", 0.9), hertz("m", "rigid", 0.9)}},
+         {"particles", gas_particles(x0, drift, spread)}, {"simulator", simulator(2e-6, 1e-3, 4e-3)}};
+  if (walls) j["walls"] = {{{"type", "plane"}, {"point", {0.025, 0, 0}}, {"normal", {-1, 0, 0}}}, floor_wall(-2e-3)};
+  return j;
+}
+
 // Between rebuilds the Verlet list must hold every pair that touches: after every step of a fast polydisperse gas,
 // the contacts the force sweep found equal the brute-force count of overlapping pairs. Run near the origin and
 // 100 m away from it, where the single-precision positions kept at a build round by ~1e-5 m and the displacement
 // test's allowance for that rounding decides the rebuilds.
 TEST(Neighbor, VerletListMissesNoContactBetweenRebuilds) {
-  using namespace arkdem::test;
   for (const double offset : {0.0, 100.0}) {
-    json j{{"materials", {material("m", 2500, 1e8, 0.3)}}, {"interactions", {hertz("m", "m", 0.9)}},
-           {"particles", gas_particles(offset, 0.0, 1.0)}, {"simulator", simulator(2e-6, 1e-3, 4e-3)}};
-    Simulator sim(make_scene(j));
-    std::size_t steps = 0, touching_steps = 0;
-    while (!sim.finished()) {
-      const auto bad = sim.step();
-      ASSERT_FALSE(bad) << bad->message();
-      const State& s = sim.system().state();
-      const auto& rad = sim.system().props().radius;
-      std::size_t overlapping = 0;
-      for (std::size_t a = 0; a < s.size(); ++a)
-        for (std::size_t b = a + 1; b < s.size(); ++b)
-          overlapping += norm2(s.x[a] - s.x[b]) < (rad[a] + rad[b]) * (rad[a] + rad[b]);
-      ASSERT_EQ(sim.system().forces().touching_pairs, overlapping) << "offset " << offset << ", step " << steps;
-      touching_steps += overlapping > 0;
-      ++steps;
-    }
-    EXPECT_GT(touching_steps, steps / 2) << "the gas must collide";
-    EXPECT_GT(sim.system().rebuilds(), 5u);
+    const ContactRun r = run_checking_contacts(gas_scene(offset, 0.0, 1.0, false), "offset " + std::to_string(offset));
+    EXPECT_GT(r.pair_steps, r.steps / 2) << "the gas must collide";
+    EXPECT_GT(r.rebuilds, 5u);
   }
 }
 
 // The rebuild test measures the displacements from the particles' common drift (DemSystem::drift_centre), so a gas
 // that moves as a whole needs no more rebuilds than the same gas at rest, and still misses no contact: the gas of
 // the test above, drifting at 4 m/s (its own speeds are up to 1.7 m/s), against the same gas without the drift; and
-// drifting at 2.5 m/s (+-0.05) onto walls, where the walls' bound (max|e| <= max|e - u| + |u|) must keep every wall
-// contact. Contacts
-// after every step against brute force: pairs by their distance, walls by the centre's distance to the plane.
+// drifting at 2.5 m/s (+-0.05, so that the pairs' bound seldom rebuilds and the walls' must; slower, so that the
+// impacts' overlaps stay small) onto walls, where the walls' bound (max|e| <= max|e - u| + |u|) must keep every wall
+// contact.
 TEST(Neighbor, DriftingGasMissesNoContactAndRebuildsAsAtRest) {
-  using namespace arkdem::test;
-  auto gas = [](double drift, bool walls, double spread) {
-    json j{{"materials", {material("m", 2500, 1e8, 0.3)}},
-           {"interactions", {hertz("m", "m", 0.9), hertz("m", "rigid", 0.9)}},
-           {"particles", gas_particles(0.0, drift, spread)}, {"simulator", simulator(2e-6, 1e-3, 4e-3)}};
-    // walls across the drift, 5 mm beyond the gas, and one along it below the gas
-    if (walls)
-      j["walls"] = {{{"type", "plane"}, {"point", {0.025, 0, 0}}, {"normal", {-1, 0, 0}}}, floor_wall(-2e-3)};
-    return j;
-  };
-  std::size_t rebuilds[2] = {0, 0};
-  for (int c = 0; c < 3; ++c) {
-    // onto the walls slower (the impacts' overlaps stay small) and nearly as a whole, so that the pairs' bound seldom
-    // rebuilds and the walls' must
-    const bool walls = c == 2;
-    const double drift = c == 0 ? 0.0 : walls ? 2.5 : 4.0;
-    Simulator sim(make_scene(gas(drift, walls, walls ? 0.05 : 1.0)));
-    std::size_t steps = 0, wall_steps = 0;
-    while (!sim.finished()) {
-      const auto bad = sim.step();
-      ASSERT_FALSE(bad) << bad->message();
-      const State& s = sim.system().state();
-      const auto& rad = sim.system().props().radius;
-      std::size_t pairs = 0, on_walls = 0;
-      for (std::size_t a = 0; a < s.size(); ++a) {
-        for (std::size_t b = a + 1; b < s.size(); ++b)
-          pairs += norm2(s.x[a] - s.x[b]) < (rad[a] + rad[b]) * (rad[a] + rad[b]);
-        for (const PlaneWall& w : sim.system().scene().walls) on_walls += dot(s.x[a] - w.point, w.normal) < rad[a];
-      }
-      const ForceOutput& f = sim.system().forces();
-      ASSERT_EQ(f.touching_pairs, pairs) << "case " << c << ", step " << steps;
-      ASSERT_EQ(f.touching - f.touching_pairs, on_walls) << "case " << c << ", step " << steps;
-      wall_steps += on_walls > 0;
-      ++steps;
-    }
-    if (c < 2) rebuilds[c] = sim.system().rebuilds();
-    if (walls) {
-      EXPECT_GT(wall_steps, steps / 4) << "the gas must reach the wall";
-      EXPECT_GT(sim.system().rebuilds(), rebuilds[0]) << "the walls' bound must rebuild as the gas drifts";
-    }
-  }
+  const ContactRun rest = run_checking_contacts(gas_scene(0.0, 0.0, 1.0, false), "at rest");
+  const ContactRun drifting = run_checking_contacts(gas_scene(0.0, 4.0, 1.0, false), "drifting");
+  const ContactRun walls = run_checking_contacts(gas_scene(0.0, 2.5, 0.05, true), "onto walls");
   // the same relative motion (up to rounding): the same rebuilds, within a few where a test falls near its limit
-  EXPECT_GT(rebuilds[0], 5u);
-  EXPECT_LE(rebuilds[1], rebuilds[0] + 3) << "drifting " << rebuilds[1] << ", at rest " << rebuilds[0];
-  EXPECT_GE(rebuilds[1] + 3, rebuilds[0]);
+  EXPECT_GT(rest.rebuilds, 5u);
+  EXPECT_LE(drifting.rebuilds, rest.rebuilds + 3) << "drifting " << drifting.rebuilds << ", at rest " << rest.rebuilds;
+  EXPECT_GE(drifting.rebuilds + 3, rest.rebuilds);
+  EXPECT_GT(walls.wall_steps, walls.steps / 4) << "the gas must reach the wall";
+  EXPECT_GT(walls.rebuilds, rest.rebuilds) << "the walls' bound must rebuild as the gas drifts";
 }
