@@ -146,6 +146,21 @@ void DemSystem::update_neighbors_with(double max_d2, const Vec3& mass_dx) {
     drift_sum_ += mass_dx;
     return;
   }
+  // The centred test failed. Where the particles do not move together (parts of the packing drifting in opposite
+  // directions), |e - u| can exceed |e| (up to 2 max|e|), so the plain test, 2 max|e| within the room, may still
+  // pass: asked only then (a pass over the positions, at about one step in a rebuild interval), it keeps the lists
+  // wherever the plain test would, so the centre never costs rebuilds.
+  const double room = skin_ - build_slack_;
+  if (std::isfinite(max_d2) && room > 0 && norm2(drift_centre()) > 0) {
+    double plain = 0;
+#pragma omp parallel for reduction(max : plain) schedule(static) if (n >= kParallelMin)
+    for (std::size_t i = 0; i < n; ++i)
+      if (state_.active[i]) plain = std::max(plain, norm2(state_.x[i] - x_at_build_[i]));
+    if (4.0 * plain <= room * room) {
+      drift_sum_ += mass_dx;
+      return;
+    }
+  }
   ++rebuilds_;
   drift_sum_ = Vec3{};  // (the displacements start again from the new build's positions)
   // Peak memory at a rebuild of a large system, where the old and the new list are both held: the sweep's position

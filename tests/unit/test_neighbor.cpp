@@ -253,3 +253,21 @@ TEST(Neighbor, DriftingGasMissesNoContactAndRebuildsAsAtRest) {
   EXPECT_GT(walls.wall_steps, walls.steps / 4) << "the gas must reach the wall";
   EXPECT_GT(walls.rebuilds, rest.rebuilds) << "the walls' bound must rebuild as the gas drifts";
 }
+
+// Where parts move in opposite directions the centred measure can exceed the plain one: a heavy sphere at +1 m/s
+// carries the mass-weighted centre with it, and 20 light spheres passing it at -1 m/s are then 2 V t from the
+// centre after t though only V t from their build positions. The rebuild test then asks the plain test as well
+// (DemSystem::update_neighbors_with), so the lists last as long as with it: a rebuild every half skin of travel,
+// V T / (s / 2) = 2 mm / 0.05 mm = 40 in 2000 steps (80 from the centred test alone). Nothing touches.
+TEST(Neighbor, CounterFlowRebuildsNoMoreThanThePlainTest) {
+  using namespace arkdem::test;
+  json particles = json::array();
+  particles.push_back(particle(0, 0, 0, 1.0, 0, 0, 5e-3, "m"));
+  for (int k = 0; k < 20; ++k) particles.push_back(particle(0.03, 0.01 + 2e-3 * k, 0, -1.0, 0, 0, 2e-4, "m"));
+  json j{{"materials", {material("m", 2500, 1e8, 0.3)}}, {"interactions", {hertz("m", "m", 0.9)}},
+         {"particles", particles}, {"neighbor", {{"skin", 1e-4}}}, {"simulator", simulator(1e-6, 1e-3, 2e-3)}};
+  const ContactRun r = run_checking_contacts(j, "counter-flow");
+  EXPECT_EQ(r.pair_steps, 0u);
+  EXPECT_GE(r.rebuilds, 39u);
+  EXPECT_LE(r.rebuilds, 42u);
+}
