@@ -19,7 +19,7 @@ struct SystemCheckpoint {
   std::vector<Vec3> shift;         // periodic wraps so far
   std::vector<Vec3f> x_at_build;   // positions at the last neighbour build (single precision)
   double build_slack = 0;          // the displacement test's allowance for that rounding
-  Vec3 drift_sum{};                // the system's booked drift since that build (DemSystem::add_drift)
+  Vec3 drift_sum{};                // the booked sum of m dx since that build (DemSystem::update_neighbors_with)
   PairList pairs, wall_pairs;
   std::vector<Vec3> pair_history, wall_history;
   std::vector<BondState> bond_state;

@@ -186,9 +186,8 @@ class DemSystem {
   // Verlet measures it while it drifts, saving a pass over the positions), and the sum of m dx of that drift: added
   // to the centre where the lists stay, dropped where they are rebuilt (the centre starts again at 0).
   void update_neighbors_with(double max_displacement2, const Vec3& mass_dx = {});
-  // The largest squared displacement since the last build that update_neighbors_with lets pass without a rebuild
-  // (-1 where none passes): a caller may give it any number up to this one instead of a smaller exact one.
-  // The displacements' measure is max |e - u|^2 (e = x - x_build, u = drift_centre(); KickSums::max_d2). For any u
+  // The largest displacements' measure that update_neighbors_with lets pass without a rebuild (-1 where none
+  // passes): a caller may give it any number up to this one instead of a smaller exact one. The measure is max |e - u|^2 (e = x - x_build, u = drift_centre(); KickSums::max_d2). For any u
   // a pair approaches by at most 2 max|e - u| and a particle a wall by max|e| <= max|e - u| + |u|; so the lists miss
   // nothing while 2 sqrt(measure) and sqrt(measure) + |u| stay within skin - slack: measure <= the smaller of
   // room^2 / 4 and (room - |u|)^2. With u = 0 the plain test, 2 max|e| <= room. A centre that follows the particles'
@@ -205,8 +204,8 @@ class DemSystem {
   // The centre: the particles' mass-weighted drift since the last build as the integrator books it (the sums of m dx
   // of its drifts, through update_neighbors_with, over the system's mass); 0 where none books it (RK methods).
   Vec3 drift_centre() const { return total_mass_ > 0 ? drift_sum_ * (1.0 / total_mass_) : Vec3{}; }
-  // Positions at the last build, in single precision (12 bytes per particle fewer); the test allows for their
-  // rounding: a rebuild comes when 2 max|x - x_build| + build_slack_ > skin.
+  // Positions at the last build, in single precision (12 bytes per particle fewer); the rebuild test allows for
+  // their rounding (build_slack_: room = skin - build_slack_ in displacement2_limit()).
   const std::vector<Vec3f>& positions_at_build() const { return x_at_build_; }
   // Forces and torques at the current state; `h` is the time over which the tangential history is advanced
   // with the current relative velocity (the step for velocity Verlet; 0 for an RK stage).

@@ -671,7 +671,7 @@ StoredRun read_stored_run(const std::string& path) {
       y.shift = read_vec<Vec3>(c, "shift", D, path);
       y.x_at_build = read_vec<Vec3f>(c, "x_at_build", H5T_NATIVE_FLOAT, path);
       y.build_slack = read_scalar_attr<double>(c, "build_slack", D, path);
-      // (files before the nineteenth session have none: a centre of 0, which is as safe and rebuilds more often)
+      // (files before the nineteenth session have none: the next test then measures from a centre of 0, as safe)
       if (exists(c, "drift_sum")) {
         const std::vector<Vec3> d = read_vec<Vec3>(c, "drift_sum", D, path);
         if (d.size() != 1) throw std::runtime_error(path + ": /checkpoint/drift_sum must hold one 3-vector");
