@@ -22,13 +22,15 @@
 namespace arkdem {
 
 namespace {
-// Room for n entries before a per-pair array is resized to n, as the pair list gets it (cell_grid.cpp): 10 % more
-// once less than 5 % is left. std::vector's own growth kept the first build's exact size, so the first later list
-// a few pairs longer reallocated each history array and faulted in its new pages (1e5 bed: 25 ms for one array,
-// 1.3 % of a 300-step run on one thread).
+// Room for n entries before a per-pair array is resized to n, as the pair list gets it (cell_grid.cpp): 1 / part
+// more once less than 5 % is left (part 10 for a large system, whose peak memory is held; 4 below
+// release_list_min_). std::vector's own growth kept the first build's exact size, so the first later list a few pairs
+// longer reallocated each history array and faulted in its new pages (1e5 bed: 25 ms for one array, 1.3 % of a
+// 300-step run on one thread). With 10 % the 1e4 lattice, whose lists grow by a third as it collapses, still
+// reallocated twice, each time about 3 ms of page faults at a rebuild that otherwise takes 1-1.5 ms.
 template <class T>
-void reserve_room(std::vector<T>& v, std::size_t n) {
-  if (v.capacity() < n + n / 20 + 32) v.reserve(n + n / 10 + 64);
+void reserve_room(std::vector<T>& v, std::size_t n, std::size_t part) {
+  if (v.capacity() < n + n / 20 + 32) v.reserve(n + n / part + 64);
 }
 }  // namespace
 
@@ -196,7 +198,7 @@ void DemSystem::update_neighbors_with(double max_d2, const Vec3& mass_dx) {
   build_pairs_cell_grid(state_.x, props_.radius, state_.active, skin_, scratch_, box_, &grid_work_);
   // The output's history buffer (rewritten by every evaluation) serves as the new list's committed history.
   if (history_) {
-    reserve_room(out_.pair_history, scratch_.size());
+    reserve_room(out_.pair_history, scratch_.size(), room_part());
     transfer_history(pairs_, pair_hist_, scratch_, out_.pair_history);
     std::swap(pair_hist_, out_.pair_history);
   }
@@ -210,13 +212,14 @@ void DemSystem::update_neighbors_with(double max_d2, const Vec3& mass_dx) {
   // pages) of a particle-pair list, a third one.
   build_wall_pairs(state_.x, props_.radius, state_.active, scene_.walls, skin_, wall_scratch_);
   if (history_) {
-    reserve_room(out_.wall_history, wall_scratch_.size());
+    reserve_room(out_.wall_history, wall_scratch_.size(), room_part());
     transfer_history(wall_pairs_, wall_hist_, wall_scratch_, out_.wall_history);
     std::swap(wall_hist_, out_.wall_history);
   }
   std::swap(wall_pairs_, wall_scratch_);
   if (!history_) {
-    reserve_room(pair_hist_, pairs_.size()); reserve_room(wall_hist_, wall_pairs_.size());
+    reserve_room(pair_hist_, pairs_.size(), room_part());
+    reserve_room(wall_hist_, wall_pairs_.size(), room_part());
     pair_hist_.assign(pairs_.size(), Vec3{}); wall_hist_.assign(wall_pairs_.size(), Vec3{});
   }
 
@@ -249,16 +252,17 @@ void DemSystem::after_build() {
   offsets_of(pairs_.first, first_offsets_);
   offsets_of(wall_pairs_.first, wall_offsets_);
   const std::size_t np = pairs_.size(), nw = wall_pairs_.size();
-  reserve_room(out_.pair_touch, np); reserve_room(out_.wall_touch, nw);
+  reserve_room(out_.pair_touch, np, room_part()); reserve_room(out_.wall_touch, nw, room_part());
   out_.pair_touch.assign(np, 0); out_.wall_touch.assign(nw, 0);
-  reserve_room(out_.pair_history, np); reserve_room(out_.wall_history, nw);
+  reserve_room(out_.pair_history, np, room_part()); reserve_room(out_.wall_history, nw, room_part());
   out_.pair_history.resize(np); out_.wall_history.resize(nw);
   if (history_ && need_rate_) {
-    reserve_room(out_.pair_rate, np); reserve_room(out_.wall_rate, nw);
+    reserve_room(out_.pair_rate, np, room_part()); reserve_room(out_.wall_rate, nw, room_part());
     out_.pair_rate.resize(np); out_.wall_rate.resize(nw);
   }
   if (need_contact_forces_) {
-    reserve_room(out_.pair_fn, np); reserve_room(out_.pair_ft, np); reserve_room(out_.wall_fn, nw); reserve_room(out_.wall_ft, nw);
+    reserve_room(out_.pair_fn, np, room_part()); reserve_room(out_.pair_ft, np, room_part());
+    reserve_room(out_.wall_fn, nw, room_part()); reserve_room(out_.wall_ft, nw, room_part());
     out_.pair_fn.resize(np); out_.pair_ft.resize(np); out_.wall_fn.resize(nw); out_.wall_ft.resize(nw);
   }
   mark_bonded_pairs();

@@ -362,6 +362,8 @@ class DemSystem {
   bool reference_kernel_ = false;
   std::size_t block_ = 1024;  // sweep_block_size(n)
   std::size_t release_list_min_ = kReleaseListMin;
+  // The per-pair arrays' room when they grow (src/rhs.cpp reserve_room): 1 / room_part() more.
+  std::size_t room_part() const { return state_.size() >= release_list_min_ ? 10 : 4; }
   int lane_limit_ = 0;
   const BlockPass* after_ = nullptr;  // during compute_forces(h, after) only
   bool keep_damping_ = true;          // the same

@@ -192,9 +192,10 @@ void build_pairs_cell_grid(const std::vector<Vec3>& x, const std::vector<double>
   for (PairList& p : parts) p.clear();
   // Room for the expected list up front: growing by doubling would hold up to three times the list at once.
   // Grown by 10 % when less than 5 % is left (a list that grows a little at every build, as a settling bed does,
-  // would otherwise be reallocated at every build).
+  // would otherwise be reallocated at every build); by 25 % where memory is not held tight (not `compact_memory`).
+  const std::size_t part = ws.compact_memory ? 10 : 4;  // room: 1 / part
   if (ws.last_total) {
-    const std::size_t expect = ws.last_total + ws.last_total / 10 + 64;
+    const std::size_t expect = ws.last_total + ws.last_total / part + 64;
     if (out.first.capacity() < ws.last_total + ws.last_total / 20 + 32) {
       out.first.reserve(expect);
       out.second.reserve(expect);
@@ -283,16 +284,16 @@ void build_pairs_cell_grid(const std::vector<Vec3>& x, const std::vector<double>
   }
   std::size_t total = out.size();
   for (int t = 1; t < max_threads; ++t) total += parts[t].size();
-  if (out.first.capacity() < total) {  // (with the same 10 % of room: an exact fit would be outgrown at the next build)
-    out.first.reserve(total + total / 10);
-    out.second.reserve(total + total / 10);
+  if (out.first.capacity() < total) {  // (with the same room: an exact fit would be outgrown at the next build)
+    out.first.reserve(total + total / part);
+    out.second.reserve(total + total / part);
   }
   for (int t = 1; t < max_threads; ++t) {
     out.first.insert(out.first.end(), parts[t].first.begin(), parts[t].first.end());
     out.second.insert(out.second.end(), parts[t].second.begin(), parts[t].second.end());
   }
   // A list far below its capacity (the first build, or a loosening packing) gives the memory back.
-  if (out.first.capacity() > total + total / 4 + 1024) {
+  if (out.first.capacity() > total + total / (part == 4 ? 2 : 4) + 1024) {
     out.first.shrink_to_fit();
     out.second.shrink_to_fit();
   }

@@ -28,7 +28,8 @@ struct CellGridWork {
   std::vector<PositionRadius> placed;
   bool compact_memory = false;
   std::vector<PairList> parts;  // per thread
-  std::size_t last_total = 0;   // pairs found by the previous build: room is reserved for 10 % more
+  std::size_t last_total = 0;   // pairs found by the previous build: room is reserved for 10 % more (25 % without
+                                // compact_memory)
 };
 
 // Periodic axes of `box` use minimum-image distances (positions should lie in the box; the grid wraps them anyway).
