@@ -129,16 +129,19 @@ DemSystem::DemSystem(Scene scene_in) : scene_(std::move(scene_in)), table_(build
 }
 
 void DemSystem::update_neighbors(bool force_rebuild) {
-  const std::size_t n = state_.size();
   double max_d2 = std::numeric_limits<double>::infinity();
-  if (!force_rebuild) {
-    max_d2 = 0;
-    const Vec3 u = drift_centre();  // (the measure of KickSums::max_d2; 0 unless an integrator books its drift)
-#pragma omp parallel for reduction(max : max_d2) schedule(static) if (n >= kParallelMin)
-    for (std::size_t i = 0; i < n; ++i)
-      if (state_.active[i]) max_d2 = std::max(max_d2, norm2((state_.x[i] - x_at_build_[i]) - u));
-  }
+  // (the measure of KickSums::max_d2; its centre 0 unless an integrator books its drift)
+  if (!force_rebuild) max_d2 = displacement_measure(drift_centre());
   update_neighbors_with(max_d2);
+}
+
+double DemSystem::displacement_measure(const Vec3& u) const {
+  const std::size_t n = state_.size();
+  double m = 0;
+#pragma omp parallel for reduction(max : m) schedule(static) if (n >= kParallelMin)
+  for (std::size_t i = 0; i < n; ++i)
+    if (state_.active[i]) m = std::max(m, norm2((state_.x[i] - x_at_build_[i]) - u));
+  return m;
 }
 
 void DemSystem::update_neighbors_with(double max_d2, const Vec3& mass_dx) {
@@ -153,15 +156,10 @@ void DemSystem::update_neighbors_with(double max_d2, const Vec3& mass_dx) {
   // pass: asked only then (a pass over the positions, at about one step in a rebuild interval), it keeps the lists
   // wherever the plain test would, so the centre never costs rebuilds.
   const double room = skin_ - build_slack_;
-  if (std::isfinite(max_d2) && room > 0 && norm2(drift_centre()) > 0) {
-    double plain = 0;
-#pragma omp parallel for reduction(max : plain) schedule(static) if (n >= kParallelMin)
-    for (std::size_t i = 0; i < n; ++i)
-      if (state_.active[i]) plain = std::max(plain, norm2(state_.x[i] - x_at_build_[i]));
-    if (4.0 * plain <= room * room) {
-      drift_sum_ += mass_dx;
-      return;
-    }
+  if (std::isfinite(max_d2) && room > 0 && norm2(drift_centre()) > 0 &&
+      4.0 * displacement_measure(Vec3{}) <= room * room) {
+    drift_sum_ += mass_dx;
+    return;
   }
   ++rebuilds_;
   drift_sum_ = Vec3{};  // (the displacements start again from the new build's positions)

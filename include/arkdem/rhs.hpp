@@ -362,6 +362,8 @@ class DemSystem {
   bool reference_kernel_ = false;
   std::size_t block_ = 1024;  // sweep_block_size(n)
   std::size_t release_list_min_ = kReleaseListMin;
+  // max |e - u|^2 over the active particles (e = x - x_build): the rebuild test's measure (KickSums::max_d2).
+  double displacement_measure(const Vec3& u) const;
   // The per-pair arrays' room when they grow (src/rhs.cpp reserve_room): 1 / room_part() more.
   std::size_t room_part() const { return state_.size() >= release_list_min_ ? 10 : 4; }
   int lane_limit_ = 0;
