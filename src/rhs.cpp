@@ -148,21 +148,24 @@ void DemSystem::update_neighbors_with(double max_d2, const Vec3& mass_dx) {
   const std::size_t n = state_.size();
   // what the true displacements may use, rounding of x_build allowed for (displacement2_limit())
   if (max_d2 <= displacement2_limit()) {
-    drift_sum_ += mass_dx;
+    if (!drift_plain_) drift_sum_ += mass_dx;
     return;
   }
   // The centred test failed. Where the particles do not move together (parts of the packing drifting in opposite
   // directions), |e - u| can exceed |e| (up to 2 max|e|), so the plain test, 2 max|e| within the room, may still
-  // pass: asked only then (a pass over the positions, at about one step in a rebuild interval), it keeps the lists
-  // wherever the plain test would, so the centre never costs rebuilds.
+  // pass: asked then (a pass over the positions, once per build interval), it keeps the lists wherever the plain
+  // test would, so the centre never costs rebuilds. Where it does keep them, the centre is 0 until the next build
+  // (drift_plain_): the kicks then measure the plain test itself, without a pass at every step.
   const double room = skin_ - build_slack_;
   if (std::isfinite(max_d2) && room > 0 && norm2(drift_centre()) > 0 &&
       4.0 * displacement_measure(Vec3{}) <= room * room) {
-    drift_sum_ += mass_dx;
+    drift_plain_ = true;
+    drift_sum_ = Vec3{};
     return;
   }
   ++rebuilds_;
   drift_sum_ = Vec3{};  // (the displacements start again from the new build's positions)
+  drift_plain_ = false;
   // Peak memory at a rebuild of a large system, where the old and the new list are both held: the sweep's position
   // records (refilled by every sweep) are released for it, and the old list is not kept for the next build (below).
   if (n >= release_list_min_) std::vector<PositionRadius>().swap(position_radius_);
@@ -332,6 +335,7 @@ void DemSystem::restore_checkpoint(const SystemCheckpoint& c) {
   x_at_build_ = c.x_at_build;
   build_slack_ = c.build_slack;
   drift_sum_ = c.drift_sum;
+  drift_plain_ = c.drift_plain;
   pairs_ = c.pairs;
   wall_pairs_ = c.wall_pairs;
   pair_hist_ = c.pair_history;

@@ -20,6 +20,7 @@ struct SystemCheckpoint {
   std::vector<Vec3f> x_at_build;   // positions at the last neighbour build (single precision)
   double build_slack = 0;          // the displacement test's allowance for that rounding
   Vec3 drift_sum{};                // the booked sum of m dx since that build (DemSystem::update_neighbors_with)
+  bool drift_plain = false;        // the rebuild test's centre held at 0 until the next build
   PairList pairs, wall_pairs;
   std::vector<Vec3> pair_history, wall_history;
   std::vector<BondState> bond_state;

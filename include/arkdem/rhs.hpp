@@ -204,6 +204,7 @@ class DemSystem {
   // The centre: the particles' mass-weighted drift since the last build as the integrator books it (the sums of m dx
   // of its drifts, through update_neighbors_with, over the system's mass); 0 where none books it (RK methods).
   Vec3 drift_centre() const { return total_mass_ > 0 ? drift_sum_ * (1.0 / total_mass_) : Vec3{}; }
+  // (drift_sum_ stays 0 while drift_plain_: the centre is then 0)
   // Positions at the last build, in single precision (12 bytes per particle fewer); the rebuild test allows for
   // their rounding (build_slack_: room = skin - build_slack_ in displacement2_limit()).
   const std::vector<Vec3f>& positions_at_build() const { return x_at_build_; }
@@ -350,6 +351,7 @@ class DemSystem {
   std::vector<Vec3f> x_at_build_;
   double build_slack_ = 0;
   Vec3 drift_sum_{};        // the booked sums of m dx since the last build (checkpointed: the next test's centre)
+  bool drift_plain_ = false;  // the centre is 0 until the next build (update_neighbors_with; checkpointed)
   double total_mass_ = 0;   // of every particle (drift_centre())
   std::size_t rebuilds_ = 0;
   std::uint32_t sweep_generation_ = 0;         // sweeps so far (wrapping; BlockWork::swept and filled)
@@ -389,7 +391,7 @@ template <class Out>
 void DemSystem::write_checkpoint(Out& out) const {
   out("x", state_.x); out("v", state_.v); out("w", state_.w); out("active", state_.active);
   out("shift", shift_); out("x_at_build", x_at_build_); out("build_slack", build_slack_);
-  out("drift_sum", std::vector<Vec3>{drift_sum_});
+  out("drift_sum", std::vector<Vec3>{drift_sum_}); out("drift_plain", drift_plain_ ? 1.0 : 0.0);
   out("pairs_first", pairs_.first); out("pairs_second", pairs_.second);
   out("wall_pairs_particle", wall_pairs_.first); out("wall_pairs_wall", wall_pairs_.second);
   out("pair_history", pair_hist_); out("wall_history", wall_hist_);

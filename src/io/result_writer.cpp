@@ -677,6 +677,7 @@ StoredRun read_stored_run(const std::string& path) {
         if (d.size() != 1) throw std::runtime_error(path + ": /checkpoint/drift_sum must hold one 3-vector");
         y.drift_sum = d[0];
       }
+      if (H5Aexists(c, "drift_plain") > 0) y.drift_plain = read_scalar_attr<double>(c, "drift_plain", D, path) != 0;
       y.pairs.first = read_vec<std::uint32_t>(c, "pairs_first", H5T_NATIVE_UINT32, path);
       y.pairs.second = read_vec<std::uint32_t>(c, "pairs_second", H5T_NATIVE_UINT32, path);
       y.wall_pairs.first = read_vec<std::uint32_t>(c, "wall_pairs_particle", H5T_NATIVE_UINT32, path);

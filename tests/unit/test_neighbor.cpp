@@ -4,6 +4,7 @@
 #include <omp.h>
 
 #include <array>
+#include <functional>
 #include <random>
 
 #include "arkdem/neighbor/cell_grid.hpp"
@@ -187,7 +188,8 @@ TEST(Neighbor, ParallelBuildIndependentOfThreads) {
 // the brute-force count of overlapping pairs, walls against the particles whose centre is closer to a plane than
 // the radius. Returns the steps with a pair contact and with a wall contact, and the rebuilds.
 struct ContactRun { std::size_t steps = 0, pair_steps = 0, wall_steps = 0, rebuilds = 0; };
-ContactRun run_checking_contacts(const nlohmann::json& scene, const std::string& tag) {
+ContactRun run_checking_contacts(const nlohmann::json& scene, const std::string& tag,
+                                 const std::function<void(const DemSystem&)>& each_step = {}) {
   using namespace arkdem::test;
   Simulator sim(make_scene(scene));
   ContactRun r;
@@ -195,6 +197,7 @@ ContactRun run_checking_contacts(const nlohmann::json& scene, const std::string&
     const auto bad = sim.step();
     EXPECT_FALSE(bad) << tag << ": " << bad->message();
     if (bad) break;
+    if (each_step) each_step(sim.system());
     const State& s = sim.system().state();
     const auto& rad = sim.system().props().radius;
     std::size_t pairs = 0, on_walls = 0;
@@ -258,7 +261,9 @@ TEST(Neighbor, DriftingGasMissesNoContactAndRebuildsAsAtRest) {
 // carries the mass-weighted centre with it, and 20 light spheres passing it at -1 m/s are then 2 V t from the
 // centre after t though only V t from their build positions. The rebuild test then asks the plain test as well
 // (DemSystem::update_neighbors_with), so the lists last as long as with it: a rebuild every half skin of travel,
-// V T / (s / 2) = 2 mm / 0.05 mm = 40 in 2000 steps (80 from the centred test alone). Nothing touches.
+// V T / (s / 2) = 2 mm / 0.05 mm = 40 in 2000 steps (80 from the centred test alone). Nothing touches. Where the
+// plain test keeps the lists the centre is 0 until the next build (the kicks then measure the plain test, with no
+// pass over the positions at every step): the second half of each interval, about half the steps.
 TEST(Neighbor, CounterFlowRebuildsNoMoreThanThePlainTest) {
   using namespace arkdem::test;
   json particles = json::array();
@@ -266,8 +271,14 @@ TEST(Neighbor, CounterFlowRebuildsNoMoreThanThePlainTest) {
   for (int k = 0; k < 20; ++k) particles.push_back(particle(0.03, 0.01 + 2e-3 * k, 0, -1.0, 0, 0, 2e-4, "m"));
   json j{{"materials", {material("m", 2500, 1e8, 0.3)}}, {"interactions", {hertz("m", "m", 0.9)}},
          {"particles", particles}, {"neighbor", {{"skin", 1e-4}}}, {"simulator", simulator(1e-6, 1e-3, 2e-3)}};
-  const ContactRun r = run_checking_contacts(j, "counter-flow");
+  std::size_t plain_steps = 0, last_rebuilds = 0;
+  const ContactRun r = run_checking_contacts(j, "counter-flow", [&](const DemSystem& sys) {
+    if (sys.rebuilds() == last_rebuilds && norm2(sys.drift_centre()) == 0) ++plain_steps;
+    last_rebuilds = sys.rebuilds();
+  });
   EXPECT_EQ(r.pair_steps, 0u);
+  EXPECT_GT(plain_steps, r.steps / 3);
+  EXPECT_LT(plain_steps, 2 * r.steps / 3);
   EXPECT_GE(r.rebuilds, 39u);
   EXPECT_LE(r.rebuilds, 42u);
 }
