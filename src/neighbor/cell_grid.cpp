@@ -30,18 +30,21 @@ namespace {
     for (std::uint32_t s = range[q][0]; s < s1; s += 8) {
       const std::uint32_t count = std::min<std::uint32_t>(8, s1 - s);
       const __mmask8 valid = static_cast<__mmask8>((1u << count) - 1);
+      const __m256i j = _mm256_maskz_loadu_epi32(valid, items + s);
+      // no partner among eight candidates up to self (j > self): in a memory order by cell, which DemSystem keeps,
+      // the ranges of the cells before self's
+      const __mmask8 later = _mm256_mask_cmpgt_epu32_mask(valid, j, me);
+      if (later == 0) continue;
       // the lanes past the range read its last record again (their result is masked off)
       alignas(32) std::uint32_t k[8];
       _mm256_store_si256(reinterpret_cast<__m256i*>(k),
                          _mm256_min_epu32(_mm256_add_epi32(_mm256_set1_epi32(static_cast<int>(s)), lane),
                                           _mm256_set1_epi32(static_cast<int>(s1 - 1))));
       const lanes8::Lanes b = lanes8::records(placed, k);
-      const __m256i j = _mm256_maskz_loadu_epi32(valid, items + s);
       const lanes8::Lanes d = lanes8::separation(a, b, box);
       const __m512d d2 = _mm512_add_pd(_mm512_add_pd(_mm512_mul_pd(d.x, d.x), _mm512_mul_pd(d.y, d.y)), _mm512_mul_pd(d.z, d.z));
       const __m512d cut = _mm512_add_pd(_mm512_add_pd(a.r, b.r), sk);
-      const __mmask8 keep = _mm256_mask_cmpgt_epu32_mask(valid, j, me) &
-                            _mm512_cmp_pd_mask(d2, _mm512_mul_pd(cut, cut), _CMP_LT_OQ);
+      const __mmask8 keep = later & _mm512_cmp_pd_mask(d2, _mm512_mul_pd(cut, cut), _CMP_LT_OQ);
       _mm256_storeu_si256(reinterpret_cast<__m256i*>(r + m), _mm256_maskz_compress_epi32(keep, j));
       m += static_cast<std::size_t>(__builtin_popcount(keep));
     }
