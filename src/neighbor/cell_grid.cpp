@@ -320,8 +320,9 @@ namespace {
 // reference's test: its operations in its order), for up to 64 walls. The walls' loop outside the particles', so
 // that a wall's numbers stay in registers (the test per particle and wall, reading the walls each time, was 13 % of
 // the 1e4 lattice's rebuilds on one thread).
-void wall_masks(const Vec3* x, const double* radius, const std::uint8_t* active, const PlaneWall* walls,
-                std::size_t nw, double skin, std::size_t i0, std::size_t i1, std::uint64_t* mask) {
+[[gnu::always_inline]] inline void wall_masks_body(const Vec3* x, const double* radius, const std::uint8_t* active,
+                                                  const PlaneWall* walls, std::size_t nw, double skin, std::size_t i0,
+                                                  std::size_t i1, std::uint64_t* mask) {
   for (std::size_t i = i0; i < i1; ++i) mask[i - i0] = 0;
   for (std::size_t w = 0; w < nw; ++w) {
     const Vec3 p = walls[w].point, nrm = walls[w].normal;
@@ -331,6 +332,19 @@ void wall_masks(const Vec3* x, const double* radius, const std::uint8_t* active,
   }
   for (std::size_t i = i0; i < i1; ++i)
     if (!active[i]) mask[i - i0] = 0;
+}
+// The same, vectorised eight particles at a time where the processor has AVX-512 (no fused multiply-adds: the
+// library is built with -ffp-contract=off, so the tests are the reference's roundings).
+[[gnu::target("avx512f,avx512dq,avx512vl")]] void wall_masks_avx512(const Vec3* x, const double* radius,
+                                                                   const std::uint8_t* active, const PlaneWall* walls,
+                                                                   std::size_t nw, double skin, std::size_t i0,
+                                                                   std::size_t i1, std::uint64_t* mask) {
+  wall_masks_body(x, radius, active, walls, nw, skin, i0, i1, mask);
+}
+void wall_masks(const Vec3* x, const double* radius, const std::uint8_t* active, const PlaneWall* walls,
+                std::size_t nw, double skin, std::size_t i0, std::size_t i1, std::uint64_t* mask) {
+  if (compact_vectorised()) wall_masks_avx512(x, radius, active, walls, nw, skin, i0, i1, mask);
+  else wall_masks_body(x, radius, active, walls, nw, skin, i0, i1, mask);
 }
 }  // namespace
 
