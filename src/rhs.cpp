@@ -593,6 +593,40 @@ template <bool Rot>
   }
 }
 
+// The wall contacts' columns (the kernel's Wall = true layout: DX the wall's normal, RI the centre's distance from
+// the plane, RJ the radius, MI the mass, VI, WI, XI), eight contacts wc[0 .. m) at a time, padded to mp with copies of
+// the last one: the particle's record and the wall's two records (point, normal) transposed into lanes, the distance
+// with the plain gather's operations in its order ((dx nx + dy ny) + dz nz, no fused multiply-adds), so the same
+// numbers as the plain gather (a touching wall contact's particle is active: its record holds its radius).
+template <bool Rot>
+[[gnu::target("avx512f,avx512dq,avx512vl"), gnu::flatten]] void gather_walls_avx512(
+    Columns& col, int m, int mp, const std::uint32_t* wc, const std::uint32_t* particle, const std::uint32_t* wall,
+    const PositionRadius* records, const PositionRadius* wall_records, const double* mass, const Vec3* v,
+    const Vec3* w, const Vec3* history) {
+  for (int c = 0; c < mp; c += 8) {
+    alignas(32) std::uint32_t q[8], i[8], pk[8], nk[8];
+    for (int l = 0; l < 8; ++l) {
+      q[l] = wc[std::min(c + l, m - 1)];
+      i[l] = particle[q[l]];
+      pk[l] = 2 * wall[q[l]];
+      nk[l] = pk[l] + 1;
+    }
+    const lanes8::Lanes a = lanes8::records(records, i);
+    const lanes8::Lanes p = lanes8::records(wall_records, pk), n = lanes8::records(wall_records, nk);
+    lanes8::store3(&col[DX][c], &col[DX + 1][c], &col[DX + 2][c], n);
+    const __m512d dist = _mm512_add_pd(_mm512_add_pd(_mm512_mul_pd(_mm512_sub_pd(a.x, p.x), n.x),
+                                                     _mm512_mul_pd(_mm512_sub_pd(a.y, p.y), n.y)),
+                                       _mm512_mul_pd(_mm512_sub_pd(a.z, p.z), n.z));
+    _mm512_store_pd(&col[RI][c], dist);
+    _mm512_store_pd(&col[RJ][c], a.r);
+    const __m256i ii = _mm256_load_si256(reinterpret_cast<const __m256i*>(i));
+    _mm512_store_pd(&col[MI][c], _mm512_mask_i32gather_pd(_mm512_setzero_pd(), 0xFF, ii, mass, 8));
+    lanes8::store3(&col[VI][c], &col[VI + 1][c], &col[VI + 2][c], lanes8::vectors(v, i));
+    if constexpr (Rot) lanes8::store3(&col[WI][c], &col[WI + 1][c], &col[WI + 2][c], lanes8::vectors(w, i));
+    lanes8::store3(&col[XI][c], &col[XI + 1][c], &col[XI + 2][c], lanes8::vectors(history, q));
+  }
+}
+
 // What contact c of the result columns pushes on particle i and on particle j (Energy = false: no damping parts,
 // their rows were not written).
 template <bool Rot, bool Energy = true>
@@ -1256,7 +1290,11 @@ void DemSystem::sweep(const StateView& s, double h) {
         for (std::uint32_t c0 = 0; c0 < nw; c0 += kChunk) {
           const int m = static_cast<int>(std::min<std::uint32_t>(kChunk, nw - c0));
           const int mp = (m + 7) / 8 * 8;
-          for (int c = 0; c < mp; ++c) {
+          if (lanes == 8 && fast_compaction)
+            gather_walls_avx512<Rot>(col, m, mp, wc + c0, wall_pairs_.first.data(), wall_pairs_.second.data(),
+                                     position_radius_.data(), wall_records_.data(), mass, v, Rot ? w : nullptr,
+                                     s.wall_hist);
+          else for (int c = 0; c < mp; ++c) {
             const std::uint32_t q = wc[c0 + std::min(c, m - 1)], i = wall_pairs_.first[q];
             const PlaneWall& wall = scene_.walls[wall_pairs_.second[q]];
             const Vec3& hist = s.wall_hist[q];

@@ -33,7 +33,10 @@ json gas(const json& interactions, const std::string& integrator, bool periodic)
   json j{{"materials", {material("m", 2500, 1e7, 0.3)}},
          {"interactions", interactions},
          {"generators", {gen1, gen2}},
-         {"walls", {floor_wall(), {{"type", "plane"}, {"point", {0, 0, 0}}, {"normal", {1, 0, 0.2}}}}},
+         // a floor tilted about both horizontal axes: its distances have three non-zero terms, so that a sum of them
+         // in another order would differ
+         {"walls", {{{"type", "plane"}, {"point", {0, 0, 0}}, {"normal", {0.02, 0.03, 1}}},
+                    {{"type", "plane"}, {"point", {0, 0, 0}}, {"normal", {1, 0, 0.2}}}}},
          {"simulator", simulator(0, 1e-3, 1e-3, {0, 0, -9.81})}};
   j["simulator"]["simulation_step"] = {{"fraction_of_recommended", 0.2}};
   j["simulator"]["end_time"] = 200 * 0.2 * 8.6543e-5 * 0.7;  // about 200 steps
