@@ -255,6 +255,18 @@ void DemSystem::after_build() {
   const std::size_t np = pairs_.size(), nw = wall_pairs_.size();
   reserve_room(out_.pair_touch, np, room_part()); reserve_room(out_.wall_touch, nw, room_part());
   out_.pair_touch.assign(np, 0); out_.wall_touch.assign(nw, 0);
+  // A flag set wherever a history may be non-zero (the lists' histories carried over): an evaluation that updates
+  // the histories in place zeroes those whose candidates do not touch (CompactOutput::in_place).
+  if (history_) {
+    // (by the bits: a -0 is zeroed to the +0 that an evaluation writing a new buffer would write)
+    auto flag = [](const std::vector<Vec3>& hist, std::vector<std::uint8_t>& touch) {
+      for (std::size_t p = 0; p < hist.size(); ++p)
+        touch[p] = (std::bit_cast<std::uint64_t>(hist[p].x) | std::bit_cast<std::uint64_t>(hist[p].y) |
+                    std::bit_cast<std::uint64_t>(hist[p].z)) != 0;
+    };
+    if (pair_hist_.size() == np) flag(pair_hist_, out_.pair_touch);
+    if (wall_hist_.size() == nw) flag(wall_hist_, out_.wall_touch);
+  }
   reserve_room(out_.pair_history, np, room_part()); reserve_room(out_.wall_history, nw, room_part());
   out_.pair_history.resize(np); out_.wall_history.resize(nw);
   if (history_ && need_rate_) {
@@ -670,7 +682,8 @@ struct PushTargets {
   double* queue;                  // room for every contact of the chunk beyond `queued` (push_stride() each)
   std::uint32_t* queue_to;
   Vec3* history;                  // the new tangential histories, per candidate
-  std::uint32_t candidates_end;   // the block's last candidate + 1; 0 where the compaction zeroed no histories
+  std::uint32_t candidates_end;   // the block's last candidate + 1; 0 where the compaction zeroed no histories (none
+                                  // kept, or the histories updated in place: the next slot may hold a committed one)
 };
 // Contacts [c0, m) of the result columns, in contact order; returns the queue's new length.
 template <bool Rot, bool Energy>
@@ -986,6 +999,12 @@ void DemSystem::sweep(const StateView& s, double h) {
   const int fixed_pair = table_.n_materials == 1 ? table_.lookup(0, 0) : -1;  // one material: one parameter set
   const bool want_forces = need_contact_forces_;
   const bool hist_rate = history_ && need_rate_;  // the history's rate is ARKODE's (y' of the history slots)
+  // The committed histories updated in place (compute_forces' history_in_place; only for the system's own state)
+  const bool in_place = history_ && history_in_place_ && !hist_rate && s.pair_hist == pair_hist_.data() &&
+                        s.wall_hist == wall_hist_.data();
+  Vec3* const pair_hist_out = in_place ? pair_hist_.data() : out_.pair_history.data();
+  Vec3* const wall_hist_out = in_place ? wall_hist_.data() : out_.wall_history.data();
+  committed_in_place_ = in_place;
   // the vector kernel's per-contact rows for the outputs (evaluate_columns' `rows`), and its slip power's: ARKODE's
   // dissipation rate reads that, and it is 0 without a tangential history
   const bool rows = hist_rate || want_forces;
@@ -1171,8 +1190,8 @@ void DemSystem::sweep(const StateView& s, double h) {
       // (1) Compaction: the candidates that touch (neighbor/compact.hpp), in candidate order; the reference kernel
       // takes the plain loop.
       const std::uint32_t p0 = first_offsets_[k0], p1 = first_offsets_[k1];
-      const CompactOutput compact_out{contacts.data(), o.pair_touch.data(), history_ ? o.pair_history.data() : nullptr,
-                                      hist_rate ? o.pair_rate.data() : nullptr};
+      const CompactOutput compact_out{contacts.data(), o.pair_touch.data(), history_ ? pair_hist_out : nullptr,
+                                      hist_rate ? o.pair_rate.data() : nullptr, in_place};
       const std::uint32_t nc =
           fast_compaction ? compact(compact_in, p0, p1, compact_out) : compact_reference(compact_in, p0, p1, compact_out);
       const std::uint32_t* ct = contacts.data();
@@ -1227,7 +1246,7 @@ void DemSystem::sweep(const StateView& s, double h) {
           // Their new histories and pushes, in contact order (the same sums either way: push_avx2's comment).
           queue_room(static_cast<std::size_t>(m));
           const PushTargets targets{ct + c0, first, second, sums, static_cast<std::uint32_t>(k0), static_cast<std::uint32_t>(k1),
-                                    bw.push.data()->d, bw.push_to.data(), o.pair_history.data(), history_ ? p1 : 0};
+                                    bw.push.data()->d, bw.push_to.data(), pair_hist_out, history_ && !in_place ? p1 : 0};
           queued = pushes(res, m, targets, queued);
         }
       }
@@ -1240,7 +1259,7 @@ void DemSystem::sweep(const StateView& s, double h) {
                                                        Rot ? w[i] : Vec3{}, Rot ? w[j] : Vec3{});
           const PairParams& pp = fixed_pair >= 0 ? pp0 : table_.params[table_.lookup(mat[i], mat[j])];
           const ContactResult r = evaluate_contact<Law, Rot>(pp, g, s.pair_hist[p], h);
-          o.pair_history[p] = r.history;
+          pair_hist_out[p] = r.history;
           totals.add(c, r.energy, r.slip_loss, r.slip_power, r.shortened, g.overlap, rad[i], rad[j]);
           outputs(p, r.f_normal, r.force, g.n, g.v_t);
           // Particle i is this block's; j gets the reaction, directly or through the queue.
@@ -1265,8 +1284,8 @@ void DemSystem::sweep(const StateView& s, double h) {
       // parameters (the same numbers as the loop below, and the same sums: totals and pushes in wall-pair order).
       const std::uint32_t q0 = wall_offsets_[k0], q1 = wall_offsets_[k1];
       auto untouched = [&](std::uint32_t q) {
+        if (history_ && (!in_place || o.wall_touch[q])) { wall_hist_out[q] = {}; if (hist_rate) o.wall_rate[q] = {}; }
         o.wall_touch[q] = 0;
-        if (history_) { o.wall_history[q] = {}; if (hist_rate) o.wall_rate[q] = {}; }
       };
       bool walls_vectorised = false;
       if constexpr (!std::is_same_v<Law, MixedNormal>) if (wall_params >= 0 && q1 > q0) {
@@ -1278,8 +1297,8 @@ void DemSystem::sweep(const StateView& s, double h) {
         // into wc, the others' histories zeroed
         const WallCompactInput wall_in{wall_pairs_.first.data(), wall_pairs_.second.data(), x, rad, act,
                                        wall_records_.data(), fast_compaction ? position_radius_.data() : nullptr};
-        const CompactOutput wall_out{wc, o.wall_touch.data(), history_ ? o.wall_history.data() : nullptr,
-                                     hist_rate ? o.wall_rate.data() : nullptr};
+        const CompactOutput wall_out{wc, o.wall_touch.data(), history_ ? wall_hist_out : nullptr,
+                                     hist_rate ? o.wall_rate.data() : nullptr, in_place};
         const std::uint32_t nw = compact_walls(wall_in, q0, q1, wall_out);
         touching += nw;
         const PairParams& pw = table_.params[static_cast<std::size_t>(wall_params)];
@@ -1308,7 +1327,7 @@ void DemSystem::sweep(const StateView& s, double h) {
           for (int c = 0; c < m; ++c) {
             const std::uint32_t q = wc[c0 + c], i = wall_pairs_.first[q];
             auto R3 = [&res, c](int k) { return Vec3{res[k][c], res[k + 1][c], res[k + 2][c]}; };
-            o.wall_history[q] = R3(HI);
+            wall_hist_out[q] = R3(HI);
             if (hist_rate) o.wall_rate[q] = R3(VT);
             if (want_forces) { o.wall_fn[q] = res[FN][c]; o.wall_ft[q] = std::sqrt(norm2(R3(F) - res[FN][c] * R3(NN))); }
             shortened += res[SH][c] != 0;
@@ -1330,7 +1349,7 @@ void DemSystem::sweep(const StateView& s, double h) {
           const ContactGeometry g = wall_geometry<Rot>(wall.normal, dist, rad[i], mass[i], v[i], Rot ? w[i] : Vec3{});
           const PairParams& pp = table_.params[table_.lookup(mat[i], wall.material)];
           const ContactResult r = evaluate_contact<Law, Rot>(pp, g, s.wall_hist[q], h);
-          o.wall_history[q] = r.history;
+          wall_hist_out[q] = r.history;
           if (hist_rate) o.wall_rate[q] = g.v_t;
           if (want_forces) { o.wall_fn[q] = r.f_normal; o.wall_ft[q] = std::sqrt(norm2(r.force - r.f_normal * g.n)); }
           shortened += r.shortened;
@@ -1459,11 +1478,15 @@ StateView DemSystem::view() const {
 
 void DemSystem::compute_forces(double h) { compute_forces(view(), h); }
 
-double DemSystem::compute_forces(double h, const BlockPass& after, bool keep_damping) {
+double DemSystem::compute_forces(double h, const BlockPass& after, bool keep_damping, bool history_in_place) {
   if (has_bonds()) throw std::logic_error("compute_forces(h, after): not with bonds (their forces come after the sweep)");
-  struct Reset { const BlockPass*& p; bool& keep; ~Reset() { p = nullptr; keep = true; } } reset{after_, keep_damping_};
+  struct Reset {
+    const BlockPass*& p; bool& keep; bool& in_place;
+    ~Reset() { p = nullptr; keep = true; in_place = false; }
+  } reset{after_, keep_damping_, history_in_place_};
   after_ = &after;
   keep_damping_ = keep_damping;
+  history_in_place_ = history_in_place;
   compute_forces(view(), h);
   double total = 0;
   for (std::size_t b = 0, nb = (state_.size() + block_ - 1) / block_; b < nb; ++b) total += blocks_[b].after;
@@ -1583,10 +1606,11 @@ void DemSystem::mark_bonded_pairs() {
 }
 
 std::size_t DemSystem::commit_history() {
-  if (history_) {  // swapped, not copied: the next evaluation overwrites every slot of the output
+  if (history_ && !committed_in_place_) {  // swapped, not copied: the next evaluation overwrites every slot of the output
     std::swap(out_.pair_history, pair_hist_);
     std::swap(out_.wall_history, wall_hist_);
   }
+  committed_in_place_ = false;  // (updated in place: they are the committed ones already)
   if (!has_bonds()) return 0;
   std::copy(out_.bond_state.begin(), out_.bond_state.end(), bond_state_.begin());
   return commit_bonds();

@@ -226,7 +226,9 @@ class DemSystem {
   struct BlockPassResult { double value = 0; bool checked = false, finite = true; };
   struct BlockForces { const Vec3* force; const Vec3* torque; const Vec3* damping_force; const Vec3* damping_torque; };
   using BlockPass = std::function<BlockPassResult(std::size_t, std::size_t, const BlockForces&)>;
-  double compute_forces(double h, const BlockPass& after, bool keep_damping = true);
+  // With history_in_place the committed tangential histories are updated in place (no second buffer written and
+  // swapped at the commit: commit_history() then keeps them), for velocity Verlet, which commits every evaluation.
+  double compute_forces(double h, const BlockPass& after, bool keep_damping = true, bool history_in_place = false);
   StateView view() const;
   // Committed tangential histories (aligned with pairs() and wall_pairs()).
   std::vector<Vec3>& pair_history() { return pair_hist_; }
@@ -371,6 +373,8 @@ class DemSystem {
   int lane_limit_ = 0;
   const BlockPass* after_ = nullptr;  // during compute_forces(h, after) only
   bool keep_damping_ = true;          // the same
+  bool history_in_place_ = false;     // the same (compute_forces' history_in_place)
+  bool committed_in_place_ = false;   // the last evaluation updated the committed histories (commit_history)
   std::vector<std::uint32_t> user_id_;  // user number of each memory position (empty: the same)
   long reorder_every_ = 0;
   std::size_t reorders_ = 0;

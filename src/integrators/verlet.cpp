@@ -130,7 +130,8 @@ void new_forces(DemSystem& sys, double dt, const Opening& opened, double closing
                                     opening + kKickParts * (k0 / kSumChunk), d2_limit);
       return DemSystem::BlockPassResult{r.work, true, r.finite};
     };
-    const double work = sys.compute_forces(dt, pass, opening == nullptr);
+    // (the histories updated in place: this evaluation is committed right below)
+    const double work = sys.compute_forces(dt, pass, opening == nullptr, true);
     sys.dissipated() += sys.forces().slip;
     sys.commit_history();
     sys.dissipated() -= 0.5 * closing_kick * work;

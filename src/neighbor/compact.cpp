@@ -27,6 +27,17 @@ std::uint32_t plain_loop(const Test& touches, std::uint32_t p0, std::uint32_t p1
   Vec3* __restrict hist = out.history;
   Vec3* __restrict rate = out.rate;
   std::uint32_t nc = 0;
+  if (hist && out.in_place) {
+    for (std::uint32_t p = p0; p < p1; ++p) {
+      const bool t = touches(p);
+      const bool was = touch[p] != 0;
+      touch[p] = t;
+      ct[nc] = p;
+      nc += t;
+      if (was && !t) hist[p] = {};  // (a contact that opened: rare, a predictable branch)
+    }
+    return nc;
+  }
   for (std::uint32_t p = p0; p < p1; ++p) {
     const bool t = touches(p);
     touch[p] = t;
@@ -57,10 +68,16 @@ std::uint32_t wall_loop(const WallCompactInput& in, std::uint32_t q0, std::uint3
 pack8(__mmask8 t, std::uint32_t p, std::uint32_t nc, const CompactOutput& out) {
   const __m256i lane = _mm256_setr_epi32(0, 1, 2, 3, 4, 5, 6, 7);
   const __m512d zero = _mm512_setzero_pd();
+  if (out.history && out.in_place) {
+    // the candidates that touched at the last evaluation (flags not yet overwritten) and touch no more
+    const __m128i was = _mm_loadl_epi64(reinterpret_cast<const __m128i*>(out.touch + p));
+    const unsigned opened = static_cast<unsigned>(_mm_movemask_epi8(_mm_cmpgt_epi8(was, _mm_setzero_si128()))) & 0xFFu & ~t;
+    for (unsigned bits = opened; bits; bits &= bits - 1) out.history[p + static_cast<unsigned>(__builtin_ctz(bits))] = {};
+  }
   _mm_storel_epi64(reinterpret_cast<__m128i*>(out.touch + p), _mm512_maskz_cvtepi64_epi8(0xFF, _mm512_maskz_set1_epi64(t, 1)));
   const __m256i idx = _mm256_add_epi32(_mm256_set1_epi32(static_cast<int>(p)), lane);
   _mm256_storeu_si256(reinterpret_cast<__m256i*>(out.contacts + nc), _mm256_maskz_compress_epi32(t, idx));
-  if (out.history) {
+  if (out.history && !out.in_place) {
     double* h = &out.history[p].x;
     _mm512_storeu_pd(h, zero); _mm512_storeu_pd(h + 8, zero); _mm512_storeu_pd(h + 16, zero);
     if (out.rate) {

@@ -142,3 +142,46 @@ TEST(VectorKernel, TwoMaterialsUseTheReferenceLoop) {
   Simulator s(make_scene(j));
   EXPECT_FALSE(s.system().uses_vector_kernel());
 }
+
+// Velocity Verlet updates the committed tangential histories in place (DemSystem::compute_forces' history_in_place:
+// the compaction zeroes only the histories of candidates that touched at the last evaluation and touch no more,
+// and after a rebuild every candidate whose carried-over history is not +0 counts as one that touched). That must
+// be bitwise the evaluation into a second buffer that the commit swaps in: two systems of the frictional gas, the
+// particles moved through each other at their initial velocities and back (contacts close and open, the lists are
+// rebuilt, the walls are reached and left), one evaluated in place, the other not, compared after every commit.
+TEST(VectorKernel, HistoriesUpdatedInPlaceAreTheSwappedOnesBitwise) {
+  const json scene = gas({hertz("m", "m", 0.5, 0.5, 0.05), hertz("m", "rigid", 0.5, 0.5, 0.05)}, "verlet", false);
+  DemSystem in_place(make_scene(scene)), swapped(make_scene(scene));
+  const auto no_pass = [](std::size_t, std::size_t, const DemSystem::BlockForces&) { return DemSystem::BlockPassResult{}; };
+  const double h = 1e-5;
+  std::size_t opened = 0, wall_opened = 0;
+  for (int step = 0; step < 300; ++step) {
+    for (DemSystem* s : {&in_place, &swapped}) {
+      State& st = s->state();
+      const double dir = step < 150 ? 1.0 : -1.0;  // and back: the contacts made open again
+      for (std::size_t i = 0; i < st.size(); ++i) st.x[i] += (dir * h) * st.v[i];
+      s->update_neighbors();
+    }
+    const std::vector<std::uint8_t> touch_before = in_place.forces().pair_touch;
+    const std::vector<std::uint8_t> wall_touch_before = in_place.forces().wall_touch;
+    in_place.compute_forces(h, no_pass, true, true);
+    swapped.compute_forces(h, no_pass, true, false);
+    in_place.commit_history();
+    swapped.commit_history();
+    ASSERT_EQ(in_place.rebuilds(), swapped.rebuilds());
+    const ForceOutput& a = in_place.forces();
+    const ForceOutput& b = swapped.forces();
+    ASSERT_TRUE(same_bits(a.force, b.force)) << "step " << step;
+    ASSERT_TRUE(same_bits(a.torque, b.torque)) << "step " << step;
+    ASSERT_TRUE(same_bits(a.pair_touch, b.pair_touch)) << "step " << step;
+    ASSERT_TRUE(same_bits(in_place.pair_history(), swapped.pair_history())) << "step " << step;
+    ASSERT_TRUE(same_bits(in_place.wall_history(), swapped.wall_history())) << "step " << step;
+    if (touch_before.size() == a.pair_touch.size())
+      for (std::size_t p = 0; p < a.pair_touch.size(); ++p) opened += touch_before[p] && !a.pair_touch[p];
+    if (wall_touch_before.size() == a.wall_touch.size())
+      for (std::size_t q = 0; q < a.wall_touch.size(); ++q) wall_opened += wall_touch_before[q] && !a.wall_touch[q];
+  }
+  EXPECT_GT(in_place.rebuilds(), 3u);  // histories carried over by rebuilds, flagged from their bits
+  EXPECT_GT(opened, 100u);             // contacts that opened: their histories zeroed in place
+  EXPECT_GT(wall_opened, 5u);
+}

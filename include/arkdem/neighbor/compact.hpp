@@ -1,7 +1,8 @@
 // The force sweep's first pass over a range of candidate pairs of the neighbour list: which of them touch. A
 // candidate touches where both particles are active, it is not a bonded pair, and the (minimum-image) distance of the
 // centres is below the sum of the radii. Its index goes to the contact list (in candidate order), its touch flag is
-// set, and its new tangential history (and history rate) is zeroed: a touching contact's is written by the kernel.
+// set, and its new tangential history (and history rate) is zeroed: a touching contact's is written by the kernel
+// (with CompactOutput::in_place, only a candidate that touched at the last evaluation and touches no more).
 // Two implementations of the same test: a plain loop (the reference) and an 8-candidate AVX-512 loop that a portable
 // build calls where the processor has it. Both compute the squared distance and the squared radius sum with the same
 // IEEE operations in the same order, so their contact lists and flags are identical.
@@ -37,6 +38,11 @@ struct CompactOutput {
   std::uint8_t* touch;          // per candidate
   Vec3* history;                // per candidate, zeroed; null without tangential history
   Vec3* rate;                   // per candidate, zeroed; null unless history rates are wanted
+  // `history` is the committed history, which the kernel then updates in place (velocity Verlet): a touching
+  // candidate's is the kernel's input and is kept, and of the others only those whose flag in `touch` is still set
+  // (they touched at the last evaluation, so theirs may be non-zero) are zeroed; every other one is zero already.
+  // Not with `rate`.
+  bool in_place = false;
 };
 
 // The candidates [p0, p1); returns how many touch (their indices are out.contacts[0 ..)).
