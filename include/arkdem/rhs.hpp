@@ -52,8 +52,12 @@ struct ForceOutput {
   std::vector<Vec3> force, torque;                  // torque empty without rotation
   std::vector<Vec3> damping_force, damping_torque;  // their dissipative (viscous, rolling) parts
   // per candidate pair / wall pair
-  std::vector<std::uint8_t> pair_touch, wall_touch;  // 1 while the contact is closed
-  std::vector<Vec3> pair_history, wall_history;      // new tangential histories (0 for open contacts)
+  // 1 while the contact is closed (after a rebuild, until the next evaluation: 1 where the history carried over is
+  // not +0)
+  std::vector<std::uint8_t> pair_touch, wall_touch;
+  // new tangential histories (0 for open contacts); not written by an evaluation that updates the committed ones in
+  // place (compute_forces' history_in_place: DemSystem::pair_history() are then the new ones)
+  std::vector<Vec3> pair_history, wall_history;
   std::vector<Vec3> pair_rate, wall_rate;            // d(history)/dt = v_t (only with history, for ARKODE)
   // normal (signed: > 0 pushes apart) and tangential force magnitude of each closed contact; only when requested
   // (collision saving), and only the slots of touching contacts are meaningful
