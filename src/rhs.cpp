@@ -626,9 +626,7 @@ template <bool Rot>
     const lanes8::Lanes a = lanes8::records(records, i);
     const lanes8::Lanes p = lanes8::records(wall_records, pk), n = lanes8::records(wall_records, nk);
     lanes8::store3(&col[DX][c], &col[DX + 1][c], &col[DX + 2][c], n);
-    const __m512d dist = _mm512_add_pd(_mm512_add_pd(_mm512_mul_pd(_mm512_sub_pd(a.x, p.x), n.x),
-                                                     _mm512_mul_pd(_mm512_sub_pd(a.y, p.y), n.y)),
-                                       _mm512_mul_pd(_mm512_sub_pd(a.z, p.z), n.z));
+    const __m512d dist = lanes8::plane_distance(a, p, n);
     _mm512_store_pd(&col[RI][c], dist);
     _mm512_store_pd(&col[RJ][c], a.r);
     const __m256i ii = _mm256_load_si256(reinterpret_cast<const __m256i*>(i));

@@ -127,9 +127,7 @@ pack8(__mmask8 t, std::uint32_t p, std::uint32_t nc, const CompactOutput& out) {
     for (int l = 0; l < 8; ++l) { pk[l] = 2 * in.wall[q + l]; nk[l] = pk[l] + 1; }
     const lanes8::Lanes a = lanes8::records(in.position_radius, in.particle + q);
     const lanes8::Lanes p = lanes8::records(in.wall_records, pk), n = lanes8::records(in.wall_records, nk);
-    const __m512d dist = _mm512_add_pd(_mm512_add_pd(_mm512_mul_pd(_mm512_sub_pd(a.x, p.x), n.x),
-                                                     _mm512_mul_pd(_mm512_sub_pd(a.y, p.y), n.y)),
-                                       _mm512_mul_pd(_mm512_sub_pd(a.z, p.z), n.z));
+    const __m512d dist = lanes8::plane_distance(a, p, n);
     // active (radius not NaN) and not dist >= r (a NaN distance touches, as in the plain loop)
     const __mmask8 t = _mm512_cmp_pd_mask(a.r, a.r, _CMP_ORD_Q) & _mm512_cmp_pd_mask(dist, a.r, _CMP_NGE_UQ);
     nc = pack8(t, q, nc, out);

@@ -50,6 +50,13 @@ ARKDEM_AVX512 Lanes vectors(const Vec3* a, const std::uint32_t* k) {
 ARKDEM_AVX512 void store3(double* x, double* y, double* z, const Lanes& q) {
   _mm512_store_pd(x, q.x); _mm512_store_pd(y, q.y); _mm512_store_pd(z, q.z);
 }
+// The signed distance of the points a from the planes through p with unit normals n, lane by lane, as the plain
+// loops' dot(x - point, normal): ((dx nx + dy ny) + dz nz), no fused multiply-adds (the wall compaction and the wall
+// contacts' gather; their tests compare it bitwise with the plain loops').
+ARKDEM_AVX512 __m512d plane_distance(const Lanes& a, const Lanes& p, const Lanes& n) {
+  return _mm512_add_pd(_mm512_add_pd(_mm512_mul_pd(_mm512_sub_pd(a.x, p.x), n.x), _mm512_mul_pd(_mm512_sub_pd(a.y, p.y), n.y)),
+                       _mm512_mul_pd(_mm512_sub_pd(a.z, p.z), n.z));
+}
 // d - L nearbyint(d / L), lane by lane: PeriodicBox::min_image on one axis (round to nearest, ties to even, as
 // nearbyint in the default rounding mode).
 ARKDEM_AVX512 __m512d min_image(__m512d d, double length) {
