@@ -458,10 +458,11 @@ template <bool Energy>
 // collision forces) are not written (7 of the 21 rows a contact without the energy balance; 1e4 bed on one thread
 // 2 % faster), nor the slip power's (SP: only ARKODE's dissipation rate reads it, and only where the contacts have
 // a tangential history, which is where `rows` is set; 1e4 bed with the balance on one thread 0.2-0.9 % faster,
-// within the noise).
-template <class Law, bool Rot, PackType P, bool Wall, bool Energy>
-ARKDEM_INLINE void evaluate_columns(const PairParams& pp, const Columns& col, Results& res, int count,
-                                  double h, bool rows) {
+// within the noise). Rows is a template argument: as a run-time flag its values (f_normal, n, v_t, the slip power)
+// stayed live to the end of every evaluation; compiled out, the 1e4 bed on one thread ran 0.7 % faster with the
+// balance and 1.3 % without it (twenty-first session).
+template <class Law, bool Rot, PackType P, bool Wall, bool Energy, bool Rows>
+ARKDEM_INLINE void evaluate_columns_as(const PairParams& pp, const Columns& col, Results& res, int count, double h) {
   for (int q = 0; q < count; q += lanes_of<P>) {
     auto in = [&col, q](int k) { P a; std::memcpy(&a, &col[k][q], sizeof a); return a; };
     auto in3 = [&in](int k) { return Vec3T<P>{in(k), in(k + 1), in(k + 2)}; };
@@ -476,7 +477,7 @@ ARKDEM_INLINE void evaluate_columns(const PairParams& pp, const Columns& col, Re
     auto out3 = [&out](int k, const Vec3T<P>& a) { out(k, a.x); out(k + 1, a.y); out(k + 2, a.z); };
     out3(F, r.force); out3(HI, r.history); out(SH, select(r.shortened, splat<P>(1.0), P{}));
     if constexpr (Energy) { out(EN, r.energy); out3(FD, r.damping_force); out(SL, r.slip_loss); }
-    if (rows) { out(FN, r.f_normal); out3(NN, g.n); out3(VT, g.v_t); if constexpr (Energy) out(SP, r.slip_power); }
+    if constexpr (Rows) { out(FN, r.f_normal); out3(NN, g.n); out3(VT, g.v_t); if constexpr (Energy) out(SP, r.slip_power); }
     out(OV, g.overlap);
     if constexpr (Rot) {
       out3(TI, r.torque_i);
@@ -484,6 +485,13 @@ ARKDEM_INLINE void evaluate_columns(const PairParams& pp, const Columns& col, Re
       if constexpr (!Wall) { out3(TJ, r.torque_j); if constexpr (Energy) out3(TDJ, r.damping_torque_j); }
     }
   }
+}
+
+template <class Law, bool Rot, PackType P, bool Wall, bool Energy>
+ARKDEM_INLINE void evaluate_columns(const PairParams& pp, const Columns& col, Results& res, int count, double h,
+                                    bool rows) {
+  if (rows) evaluate_columns_as<Law, Rot, P, Wall, Energy, true>(pp, col, res, count, h);
+  else evaluate_columns_as<Law, Rot, P, Wall, Energy, false>(pp, col, res, count, h);
 }
 
 // The build's own width (SSE2 pairs on a portable build), and four lanes in an AVX2 function that a portable build
