@@ -254,19 +254,22 @@ void DemSystem::after_build() {
   offsets_of(wall_pairs_.first, wall_offsets_);
   const std::size_t np = pairs_.size(), nw = wall_pairs_.size();
   reserve_room(out_.pair_touch, np, room_part()); reserve_room(out_.wall_touch, nw, room_part());
-  out_.pair_touch.assign(np, 0); out_.wall_touch.assign(nw, 0);
   // A flag set wherever a history may be non-zero (the lists' histories carried over): an evaluation that updates
-  // the histories in place zeroes those whose candidates do not touch (CompactOutput::in_place).
-  if (history_) {
-    // (by the bits: a -0 is zeroed to the +0 that an evaluation writing a new buffer would write)
-    auto flag = [](const std::vector<Vec3>& hist, std::vector<std::uint8_t>& touch) {
-      for (std::size_t p = 0; p < hist.size(); ++p)
-        touch[p] = (std::bit_cast<std::uint64_t>(hist[p].x) | std::bit_cast<std::uint64_t>(hist[p].y) |
-                    std::bit_cast<std::uint64_t>(hist[p].z)) != 0;
-    };
-    if (pair_hist_.size() == np) flag(pair_hist_, out_.pair_touch);
-    if (wall_hist_.size() == nw) flag(wall_hist_, out_.wall_touch);
-  }
+  // the histories in place zeroes those whose candidates do not touch (CompactOutput::in_place). Else all 0.
+  // (by the bits: a -0 is zeroed to the +0 that an evaluation writing a new buffer would write; in parallel, in the
+  // sweep's thread order of rows: the serial loop was a fifth of a rebuild of the 1e4 lattice on two threads)
+  auto flag = [](const std::vector<Vec3>& hist, std::vector<std::uint8_t>& touch) {
+    touch.resize(hist.size());
+    const Vec3* const h = hist.data();
+    std::uint8_t* const f = touch.data();
+    const std::size_t m = hist.size();
+#pragma omp parallel for schedule(static) if (m >= 16384)
+    for (std::size_t p = 0; p < m; ++p)
+      f[p] = (std::bit_cast<std::uint64_t>(h[p].x) | std::bit_cast<std::uint64_t>(h[p].y) |
+              std::bit_cast<std::uint64_t>(h[p].z)) != 0;
+  };
+  if (history_ && pair_hist_.size() == np) flag(pair_hist_, out_.pair_touch); else out_.pair_touch.assign(np, 0);
+  if (history_ && wall_hist_.size() == nw) flag(wall_hist_, out_.wall_touch); else out_.wall_touch.assign(nw, 0);
   reserve_room(out_.pair_history, np, room_part()); reserve_room(out_.wall_history, nw, room_part());
   out_.pair_history.resize(np); out_.wall_history.resize(nw);
   if (history_ && need_rate_) {
@@ -292,6 +295,24 @@ void DemSystem::after_build() {
   const int shift = std::countr_zero(block_);
   for (std::size_t b = 0; b < nb; ++b) blocks_[b].first_source = blocks_[b].last_target = b;
   const std::uint32_t* second = pairs_.second.data();
+  if (nb <= 64 && np >= 16384) {
+    // In parallel: each block's row scan marks the blocks it reaches in a bit mask, and the earliest source of each
+    // block is read from the masks afterwards (the same numbers as the serial scan below).
+    std::uint64_t reach[64];
+#pragma omp parallel for schedule(static)
+    for (std::size_t bi = 0; bi < nb; ++bi) {
+      const std::size_t k0 = bi * block_, k1 = std::min(n, k0 + block_);
+      std::uint64_t mask = 0;
+      for (std::uint32_t p = first_offsets_[k0], p1 = first_offsets_[k1]; p < p1; ++p)
+        mask |= std::uint64_t{1} << (second[p] >> shift);
+      reach[bi] = mask;
+      blocks_[bi].last_target = mask ? std::max<std::size_t>(bi, 63 - std::countl_zero(mask)) : bi;
+    }
+    for (std::size_t to = 0; to < nb; ++to)
+      for (std::size_t bi = 0; bi < to; ++bi)
+        if (reach[bi] >> to & 1) { blocks_[to].first_source = bi; break; }
+    return;
+  }
   for (std::size_t bi = 0; bi < nb; ++bi) {
     const std::size_t k0 = bi * block_, k1 = std::min(n, k0 + block_);
     std::size_t last = bi;
