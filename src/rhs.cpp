@@ -290,39 +290,33 @@ void DemSystem::after_build() {
     const std::size_t k0 = b * block_, k1 = std::min(n, k0 + block_);
     contact_room_ = std::max<std::size_t>(contact_room_, first_offsets_[k1] - first_offsets_[k0]);
   }
-  // The earliest block reaching each block: block by block through its rows (the block size is a power of two:
-  // a shift, not a division per pair; the divisions were most of this function's time).
+  // The blocks each block's rows reach, as a bit mask per block (`words` 64-bit words each), filled in parallel
+  // block by block (the block size is a power of two: a shift, not a division per pair; the divisions were most of
+  // this function's time); then each block's last target is its highest bit, and each block's first source the
+  // earliest block with its bit. (A serial scan writing the sources directly was a fifth of a rebuild of the 1e4
+  // lattice on two threads, with the flags above.)
   const int shift = std::countr_zero(block_);
-  for (std::size_t b = 0; b < nb; ++b) blocks_[b].first_source = blocks_[b].last_target = b;
+  const std::size_t words = (nb + 63) / 64;
+  block_reach_.assign(nb * words, 0);
+  std::uint64_t* const reach = block_reach_.data();
   const std::uint32_t* second = pairs_.second.data();
-  if (nb <= 64 && np >= 16384) {
-    // In parallel: each block's row scan marks the blocks it reaches in a bit mask, and the earliest source of each
-    // block is read from the masks afterwards (the same numbers as the serial scan below).
-    std::uint64_t reach[64];
-#pragma omp parallel for schedule(static)
-    for (std::size_t bi = 0; bi < nb; ++bi) {
-      const std::size_t k0 = bi * block_, k1 = std::min(n, k0 + block_);
-      std::uint64_t mask = 0;
-      for (std::uint32_t p = first_offsets_[k0], p1 = first_offsets_[k1]; p < p1; ++p)
-        mask |= std::uint64_t{1} << (second[p] >> shift);
-      reach[bi] = mask;
-      blocks_[bi].last_target = mask ? std::max<std::size_t>(bi, 63 - std::countl_zero(mask)) : bi;
-    }
-    for (std::size_t to = 0; to < nb; ++to)
-      for (std::size_t bi = 0; bi < to; ++bi)
-        if (reach[bi] >> to & 1) { blocks_[to].first_source = bi; break; }
-    return;
-  }
+#pragma omp parallel for schedule(static) if (np >= 16384)
   for (std::size_t bi = 0; bi < nb; ++bi) {
     const std::size_t k0 = bi * block_, k1 = std::min(n, k0 + block_);
-    std::size_t last = bi;
+    std::uint64_t* const mask = reach + bi * words;
     for (std::uint32_t p = first_offsets_[k0], p1 = first_offsets_[k1]; p < p1; ++p) {
       const std::size_t to = second[p] >> shift;
-      std::size_t& src = blocks_[to].first_source;
-      src = std::min(src, bi);
-      last = std::max(last, to);
+      mask[to >> 6] |= std::uint64_t{1} << (to & 63);
     }
+    std::size_t last = bi;
+    for (std::size_t wd = words; wd-- > 0;)
+      if (mask[wd]) { last = std::max(last, 64 * wd + 63 - static_cast<std::size_t>(std::countl_zero(mask[wd]))); break; }
     blocks_[bi].last_target = last;
+  }
+  for (std::size_t to = 0; to < nb; ++to) {
+    blocks_[to].first_source = to;
+    for (std::size_t bi = 0; bi < to; ++bi)
+      if (reach[bi * words + (to >> 6)] >> (to & 63) & 1) { blocks_[to].first_source = bi; break; }
   }
 }
 

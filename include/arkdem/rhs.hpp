@@ -341,6 +341,7 @@ class DemSystem {
   std::vector<Vec3> pair_hist_, wall_hist_;
   std::vector<std::uint32_t> first_offsets_, wall_offsets_;  // row starts per particle
   std::vector<BlockWork> blocks_;                             // per block, reused
+  std::vector<std::uint64_t> block_reach_;                    // after_build: the blocks each block's rows reach
   // per thread: the touching candidate pairs of the block it sweeps, in list order (room for contact_room_)
   std::vector<std::vector<std::uint32_t>> thread_contacts_;
   std::vector<std::vector<std::size_t>> thread_pending_;  // per thread: blocks swept, not yet finished
