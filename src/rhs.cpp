@@ -256,8 +256,9 @@ void DemSystem::after_build() {
   reserve_room(out_.pair_touch, np, room_part()); reserve_room(out_.wall_touch, nw, room_part());
   // A flag set wherever a history may be non-zero (the lists' histories carried over): an evaluation that updates
   // the histories in place zeroes those whose candidates do not touch (CompactOutput::in_place). Else all 0.
-  // (by the bits: a -0 is zeroed to the +0 that an evaluation writing a new buffer would write; in parallel, in the
-  // sweep's thread order of rows: the serial loop was a fifth of a rebuild of the 1e4 lattice on two threads)
+  // (by the bits: a -0 is zeroed to the +0 that an evaluation writing a new buffer would write; in parallel over
+  // the candidates: after_build, serial in these two loops, was 5.6 of the 28.4 ms of the 1e4 lattice's rebuilds on
+  // two threads, twenty-first session)
   auto flag = [](const std::vector<Vec3>& hist, std::vector<std::uint8_t>& touch) {
     touch.resize(hist.size());
     const Vec3* const h = hist.data();
@@ -293,8 +294,8 @@ void DemSystem::after_build() {
   // The blocks each block's rows reach, as a bit mask per block (`words` 64-bit words each), filled in parallel
   // block by block (the block size is a power of two: a shift, not a division per pair; the divisions were most of
   // this function's time); then each block's last target is its highest bit, and each block's first source the
-  // earliest block with its bit. (A serial scan writing the sources directly was a fifth of a rebuild of the 1e4
-  // lattice on two threads, with the flags above.)
+  // earliest block with its bit (the numbers of a serial scan writing the sources directly, which this replaced:
+  // with the flags above, the 1e4 lattice ran 0.244 -> 0.242 s on two threads).
   const int shift = std::countr_zero(block_);
   const std::size_t words = (nb + 63) / 64;
   block_reach_.assign(nb * words, 0);
